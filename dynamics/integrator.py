@@ -1,0 +1,178 @@
+"""The contact phase of an impact, integrated with diffrax in the contact-radius variable.
+
+Why not integrate m*·alpha'' = −Fn(alpha) directly: near alpha_s the force behaves like
+F_s + k·sqrt(alpha − alpha_s) and has no real value below alpha_s, so a solver stepping in alpha
+loses its order exactly where separation is decided, and NaN past the event surface stalls it.
+Instead the state is (s, v, t) with s = sqrt(a/A) (see :mod:`dynamics.branch`), v = dα̃/dt̃ and
+the time change dt̃ = (dα̃/ds)·dτ:
+
+    ds/dτ = v,     dv/dτ = −F̃(s)·dα̃/ds,     dt̃/dτ = dα̃/ds.
+
+This is Newton's law in s with the polynomial potential Ũ(s): every right-hand side is a
+polynomial, smooth and finite for every s, and alpha_s is an ordinary crossing s = s_s (where time
+stands still for an instant, dα̃/ds = 0, while v stays finite). The energy ½v² + Ũ(s) is its
+first integral.
+
+An impact is two solves, each ended by an event:
+
+1. loading, from contact formation at alpha = 0 (s = s_contact, v = v0 > 0) to maximum
+   compression, v = 0 (downward);
+2. unloading, to whichever comes first: separation, s = s_sep (downward; s_sep is s_s for the
+   ``"alpha_s"`` rule and s_c for ``"pull_off"``), or a turning point in tension, v = 0 (upward),
+   after which the pair is bound (stuck) and, without damping, oscillates for ever.
+
+Each event function has one sign from the start of its solve up to its crossing: v > 0 while
+loading; while unloading v < 0 and s decreases monotonically until the turning point, and past
+s_s (a maximum of Ũ) it cannot turn back. So no crossing can hide inside a single step, however
+small the excursion into tension of a slow, sticking impact. (An event on alpha = 0 on the way out
+would not have that property: a slow impact dips below alpha = 0 by very little, and one step can
+step over the dip.) A Hertz pair (kappa = 0) has s_sep = s_contact = 0 and separates where it
+returns to alpha = 0.
+
+Event location. Each solve stops at the end of the first step on which its event condition holds;
+the event itself is then found by Newton's method on the condition c(y(h)) = 0, where y(h) is one
+solver step of length h (negative, at most that last step) from that step-end state, and dc/dτ
+comes from the vector field. Every reported event state is thus a solver step, with a step's
+accuracy. (Root finding on the dense interpolant, diffrax's default, was measured to leave energy
+errors up to ~100x larger than the steps themselves: the interpolants are of lower order.)
+"""
+
+from __future__ import annotations
+
+from functools import partial
+from typing import NamedTuple
+
+import diffrax
+import jax
+import jax.numpy as jnp
+
+from . import branch
+
+SOLVERS = {"Tsit5": diffrax.Tsit5, "Dopri5": diffrax.Dopri5, "Dopri8": diffrax.Dopri8}
+
+
+class Settings(NamedTuple):
+    """Static solver settings (hashable: one compiled program per distinct value)."""
+
+    solver: str = "Dopri8"
+    rtol: float = 1e-12
+    atol: float = 1e-12
+    max_steps: int = 4096
+    samples: int = 0  # points of dense output per phase; 0 stores no trajectory
+
+
+class ContactSolution(NamedTuple):
+    """Dimensionless outcome of the contact phase (arrays with a leading batch axis when batched)."""
+
+    s_max: jax.Array  # s at maximum compression
+    t_max: jax.Array  # t̃ at maximum compression
+    s_end: jax.Array  # state at the end event: separation or the turning point in tension
+    v_end: jax.Array
+    t_end: jax.Array
+    separated: jax.Array  # True: separation event; False: bound (stuck) pair
+    ok: jax.Array  # both phases ended on an event, without solver failure
+    steps: jax.Array  # accepted steps, both phases
+    samples: tuple[jax.Array, jax.Array, jax.Array]  # (s, v, t̃), shape (2·samples,) each
+
+
+def _vector_field(tau, y, kappa):
+    s, v, _ = y
+    slope = branch.approach_slope(s, kappa)
+    return (v, -branch.force(s, kappa) * slope, slope)
+
+
+def _solve_phase(y0, kappa, conditions, settings: Settings):
+    """Integrate from y0 until the first step end where one of the Boolean ``conditions`` holds."""
+    return diffrax.diffeqsolve(
+        diffrax.ODETerm(_vector_field),
+        SOLVERS[settings.solver](),
+        t0=0.0,
+        t1=jnp.inf,
+        dt0=None,
+        y0=y0,
+        args=kappa,
+        stepsize_controller=diffrax.PIDController(rtol=settings.rtol, atol=settings.atol),
+        event=diffrax.Event(conditions),
+        max_steps=settings.max_steps,
+        saveat=diffrax.SaveAt(t1=True, dense=settings.samples > 0),
+        throw=False,
+    )
+
+
+def _locate(y_base, kappa, residual, rate, settings: Settings, iterations: int = 4):
+    """Newton's method for the step h with residual(step(y_base, h)) = 0; returns (h, state).
+
+    ``rate(y)`` is d(residual)/dτ from the vector field. A fixed iteration count keeps the
+    function branch-free under vmap; convergence is quadratic from the linear first guess."""
+    term, solver = diffrax.ODETerm(_vector_field), SOLVERS[settings.solver]()
+    solver_state = solver.init(term, 0.0, 1.0, y_base, kappa)
+
+    def step(h):
+        return solver.step(term, 0.0, h, y_base, kappa, solver_state, made_jump=False)[0]
+
+    h = -residual(y_base) / rate(y_base)
+    for _ in range(iterations):
+        y = step(h)
+        h = h - residual(y) / rate(y)
+    return h, step(h)
+
+
+def _force_rate(y, kappa):  # dv/dτ
+    return -branch.force(y[0], kappa) * branch.approach_slope(y[0], kappa)
+
+
+def _sample(sol, tau_event, n: int):
+    tau = jnp.linspace(0.0, tau_event, n)
+    return jax.vmap(sol.evaluate)(tau)
+
+
+def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
+    """Integrate one contact phase: dimensionless adhesion kappa, impact speed v0 > 0 at alpha = 0,
+    and the separation point s_sep of the chosen rule."""
+    y0 = (branch.point("contact", kappa), v0, jnp.zeros_like(v0))
+    turned_back = lambda t, y, args, **_: y[1] <= 0.0  # noqa: E731
+    separated = lambda t, y, args, **_: y[0] <= s_sep  # noqa: E731
+    turned_in_tension = lambda t, y, args, **_: y[1] > 0.0  # noqa: E731
+    velocity = lambda y: y[1]  # noqa: E731
+    force_rate = partial(_force_rate, kappa=kappa)
+
+    loading = _solve_phase(y0, kappa, turned_back, settings)
+    h1, y_max = _locate(_final(loading), kappa, velocity, force_rate, settings)
+    # The turning point is v = 0 by definition; zeroing the rounding residue (~1e-16) matters
+    # because diffrax ends a solve at once when a Boolean event already holds at its start.
+    y_max = (y_max[0], jnp.zeros_like(y_max[1]), y_max[2])
+
+    unloading = _solve_phase(y_max, kappa, (separated, turned_in_tension), settings)
+    did_separate = unloading.event_mask[0]
+    h_sep, y_sep = _locate(_final(unloading), kappa, lambda y: y[0] - s_sep, velocity, settings)
+    h_turn, y_turn = _locate(_final(unloading), kappa, velocity, force_rate, settings)
+    y_end = jax.tree.map(partial(jnp.where, did_separate), y_sep, y_turn)
+
+    if settings.samples > 0:
+        tau_end = unloading.ts[-1] + jnp.where(did_separate, h_sep, h_turn)
+        parts = [_sample(loading, loading.ts[-1] + h1, settings.samples), _sample(unloading, tau_end, settings.samples)]
+        samples = tuple(jnp.concatenate([p[i] for p in parts]) for i in range(3))
+    else:
+        samples = (jnp.zeros(0),) * 3
+    happened = diffrax.RESULTS.event_occurred
+    return ContactSolution(
+        s_max=y_max[0],
+        t_max=y_max[2],
+        s_end=y_end[0],
+        v_end=y_end[1],
+        t_end=y_end[2],
+        separated=did_separate,
+        ok=(loading.result == happened) & (unloading.result == happened),
+        steps=loading.stats["num_accepted_steps"] + unloading.stats["num_accepted_steps"],
+        samples=samples,
+    )
+
+
+def _final(sol):
+    return jax.tree.map(lambda x: x[-1], sol.ys)
+
+
+@partial(jax.jit, static_argnames=("settings",))
+def contact_batch(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
+    """:func:`contact` vectorised over 1-D arrays of kappa, v0 and s_sep, compiled once per shape."""
+    return jax.vmap(partial(contact, settings=settings))(kappa, v0, s_sep)

@@ -1,0 +1,274 @@
+"""Closed-form JKR contact (seed eqs 8.94–8.122): force, approach, energy and the impact constants.
+
+Conventions (see docs/physics.md): SI units; ``gamma`` is the seed's surface energy, for which the
+pull-off force is ``Fc = 3·pi·gamma·R*`` (8.106), the work of adhesion being ``w = 2·gamma``; the
+approach ``alpha`` is positive in compression and ``Fn`` positive when repulsive. Every constant
+below is derived from the force law (8.97) and approach (8.102) through :mod:`dynamics.branch`,
+not copied from the printed text; ``docs/physics.md`` lists which printed constants hold.
+
+Separation rules: ``"alpha_s"`` (the seed, after Thornton & Ning 1998) breaks contact at the end
+of the stable branch, alpha = alpha_s, a = a_s; ``"pull_off"`` (LAMMPS ``pair_style granular``
+``jkr``) breaks it where Fn = -Fc, a = a_c.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy import integrate, optimize, special
+
+from . import branch
+from . import validation as check
+from .bodies import Pair
+from .scaling import impact_scales, jkr_length
+
+SEPARATION_RULES = ("alpha_s", "pull_off")
+_SEPARATION_POINT = {"alpha_s": "alpha_s", "pull_off": "pull_off"}
+
+
+def separation_rule(value: str) -> str:
+    """Validate a separation rule name."""
+    return check.choice("separation", value, SEPARATION_RULES)
+
+
+# --- the force law and the approach, dimensional -------------------------------------------
+
+
+def force(pair: Pair, a):
+    """Fn(a) = 4E*a³/(3R*) − 4·sqrt(pi·gamma·E*·a³) [N] (8.97)."""
+    a = np.asarray(a, dtype=np.float64)
+    return 4.0 * pair.E_eff * a**3 / (3.0 * pair.R_eff) - 4.0 * np.sqrt(np.pi * pair.gamma * pair.E_eff * a**3)
+
+
+def approach(pair: Pair, a):
+    """alpha(a) = a²/R* − 2·sqrt(pi·gamma·a/E*) [m] (8.102)."""
+    a = np.asarray(a, dtype=np.float64)
+    return a**2 / pair.R_eff - 2.0 * np.sqrt(np.pi * pair.gamma * a / pair.E_eff)
+
+
+def hertz_force(pair: Pair, alpha):
+    """Fn = (4/3)·E*·sqrt(R*)·alpha^(3/2) (8.94 with a² = R*·alpha), zero for alpha ≤ 0."""
+    alpha = np.maximum(np.asarray(alpha, dtype=np.float64), 0.0)
+    return 4.0 / 3.0 * pair.E_eff * np.sqrt(pair.R_eff) * alpha**1.5
+
+
+def contact_radius(pair: Pair, alpha):
+    """Contact radius a(alpha) on the stable branch a ≥ a_s, for alpha ≥ alpha_s [m].
+
+    Inverts (8.102) by Newton's method on the quartic s⁴ − 2s − α̃ = 0 (s = sqrt(a/A)), started
+    to the right of the largest root: the quartic is convex there, so the iteration converges
+    monotonically to the stable-branch root.
+    """
+    alpha = np.asarray(alpha, dtype=np.float64)
+    if pair.gamma == 0.0:
+        return np.sqrt(np.maximum(alpha, 0.0) * pair.R_eff)
+    c = jkr_constants(pair)
+    if np.any(alpha < c.alpha_s * (1.0 + 1e-12)):
+        raise check.InputError(f"alpha = {np.min(alpha):.6g} m is below alpha_s = {c.alpha_s:.6g} m: no contact exists there")
+    A = jkr_length(pair.R_eff, pair.E_eff, pair.gamma)
+    target = alpha / (A**2 / pair.R_eff)
+    s = np.maximum(1.0, np.cbrt(np.abs(target) + 2.0))
+    for _ in range(100):
+        step = (branch.approach(s, 1.0) - target) / branch.approach_slope(s, 1.0)
+        s = np.maximum(s - step, branch.point("alpha_s", 1.0))
+        if np.all(np.abs(step) <= 1e-15 * s):
+            break
+    return A * s**2
+
+
+def contact_radius_from_force(pair: Pair, Fn):
+    """Contact radius under load control, a³ = 3R*·F̂n/(4E*) (8.95) with the stable root of (8.96),
+    F̂n = Fn + 2Fc + sqrt(4·Fc·Fn + 4Fc²); defined for Fn ≥ −Fc [m]."""
+    Fn = np.asarray(Fn, dtype=np.float64)
+    Fc = pull_off_force(pair)
+    if np.any(Fn < -Fc):
+        raise check.InputError(f"Fn = {np.min(Fn):.6g} N is below -Fc = {-Fc:.6g} N: no equilibrium contact exists")
+    F_hertz = Fn + 2.0 * Fc + np.sqrt(np.maximum(4.0 * Fc * Fn + 4.0 * Fc**2, 0.0))
+    return np.cbrt(3.0 * pair.R_eff * F_hertz / (4.0 * pair.E_eff))
+
+
+def hertz_equivalent_force(pair: Pair, a):
+    """F̂n = 4E*a³/(3R*): the Hertz force that gives contact radius a (8.95)."""
+    return 4.0 * pair.E_eff * np.asarray(a, dtype=np.float64) ** 3 / (3.0 * pair.R_eff)
+
+
+def pressure(pair: Pair, a, r):
+    """Contact pressure p(r) at radius r < a for contact radius a [Pa] (8.98, Johnson 1976).
+
+    p = 3F̂n/(2·pi·a²)·sqrt(1−(r/a)²) − (F̂n−Fn)/(2·pi·a²)/sqrt(1−(r/a)²): a Hertz term and the
+    adhesive, singular term at the edge. It integrates over the contact to Fn(a)."""
+    a = np.asarray(a, dtype=np.float64)
+    rho2 = (np.asarray(r, dtype=np.float64) / a) ** 2
+    if np.any(rho2 >= 1.0):
+        raise check.InputError("r must lie inside the contact, 0 ≤ r < a")
+    F_hat = hertz_equivalent_force(pair, a)
+    root = np.sqrt(1.0 - rho2)
+    return (3.0 * F_hat * root - (F_hat - force(pair, a)) / root) / (2.0 * np.pi * a**2)
+
+
+def potential_energy(pair: Pair, a):
+    """U(a) = ∫ from alpha=0 to alpha(a) of Fn dalpha [J]: the energy stored on the branch,
+    relative to the instant of contact formation (so that Ws = U(a_s) for the seed's rule)."""
+    if pair.gamma == 0.0:
+        alpha = np.maximum(np.asarray(a, dtype=np.float64), 0.0) ** 2 / pair.R_eff
+        return 8.0 / 15.0 * pair.E_eff * np.sqrt(pair.R_eff) * alpha**2.5
+    A = jkr_length(pair.R_eff, pair.E_eff, pair.gamma)
+    s = np.sqrt(np.asarray(a, dtype=np.float64) / A)
+    return _jkr_energy(pair) * (branch.potential(s, 1.0) - branch.potential(branch.point("contact", 1.0), 1.0))
+
+
+def _jkr_energy(pair: Pair) -> float:
+    """The energy scale F0·alpha0 = E*·A⁵/R*² = pi^(5/3)·(gamma⁵R*⁴/E*²)^(1/3) of the JKR scale."""
+    A = jkr_length(pair.R_eff, pair.E_eff, pair.gamma)
+    return pair.E_eff * A**5 / pair.R_eff**2
+
+
+# --- constants ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class JKRConstants:
+    """The closed-form constants of a pair (all SI). For gamma = 0 (Hertz) every one is zero.
+
+    Attributes:
+        Fc: pull-off force 3·pi·gamma·R* (8.106) [N].
+        a0: zero-load contact radius, a0³ = 9·pi·gamma·R*²/E* (8.103) [m].
+        a_c, alpha_c: contact radius and approach at pull-off, Fn = −Fc (8.107, 8.108).
+        a_contact: contact radius at alpha = 0, (4·pi·gamma·R*²/E*)^(1/3) (8.116) [m].
+        F_contact: force at alpha = 0, −(8/9)·Fc [N].
+        a_s, alpha_s: end of the stable branch, a_s³ = pi·gamma·R*²/(4E*) (8.117) and
+            alpha_s = −(3Fc²/(16E*²R*))^(1/3) (8.110).
+        F_s: force at alpha_s, −(5/9)·Fc [N].
+        Ws, v_stick: work of separation −∫ from alpha_s to 0 of Fn dalpha (8.114) and sticking
+            velocity sqrt(2Ws/m*) (8.119) for the seed's rule ("alpha_s").
+        Ws_pull_off, v_stick_pull_off: the same for the pull-off rule, ending at a_c.
+    """
+
+    Fc: float
+    a0: float
+    a_c: float
+    alpha_c: float
+    a_contact: float
+    F_contact: float
+    a_s: float
+    alpha_s: float
+    F_s: float
+    Ws: float
+    v_stick: float
+    Ws_pull_off: float
+    v_stick_pull_off: float
+
+    def work_of_separation(self, separation: str = "alpha_s") -> float:
+        return self.Ws if separation_rule(separation) == "alpha_s" else self.Ws_pull_off
+
+    def sticking_velocity(self, separation: str = "alpha_s") -> float:
+        return self.v_stick if separation_rule(separation) == "alpha_s" else self.v_stick_pull_off
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def pull_off_force(pair: Pair) -> float:
+    """Fc = 3·pi·gamma·R* (8.106) [N]."""
+    return 3.0 * np.pi * pair.gamma * pair.R_eff
+
+
+def jkr_constants(pair: Pair) -> JKRConstants:
+    """All closed-form constants of ``pair``; see :class:`JKRConstants`."""
+    A = jkr_length(pair.R_eff, pair.E_eff, pair.gamma)
+    alpha0, F0, energy = A**2 / pair.R_eff, pair.E_eff * A**3 / pair.R_eff, _jkr_energy(pair)
+    s = {name: branch.point(name, 1.0) for name in branch.CUBE_RATIO}
+    u_contact = branch.potential(s["contact"], 1.0)
+    Ws = energy * (branch.potential(s["alpha_s"], 1.0) - u_contact)
+    Ws_pull = energy * (branch.potential(s["pull_off"], 1.0) - u_contact)
+    return JKRConstants(
+        Fc=pull_off_force(pair),
+        a0=A * s["zero_load"] ** 2,
+        a_c=A * s["pull_off"] ** 2,
+        alpha_c=alpha0 * branch.approach(s["pull_off"], 1.0),
+        a_contact=A * s["contact"] ** 2,
+        F_contact=F0 * branch.force(s["contact"], 1.0),
+        a_s=A * s["alpha_s"] ** 2,
+        alpha_s=alpha0 * branch.approach(s["alpha_s"], 1.0),
+        F_s=F0 * branch.force(s["alpha_s"], 1.0),
+        Ws=float(Ws),
+        v_stick=float(np.sqrt(2.0 * Ws / pair.m_eff)),
+        Ws_pull_off=float(Ws_pull),
+        v_stick_pull_off=float(np.sqrt(2.0 * Ws_pull / pair.m_eff)),
+    )
+
+
+def work_of_separation(pair: Pair, separation: str = "alpha_s") -> float:
+    """Ws = −∫ from alpha_sep to 0 of Fn dalpha (8.114–8.115) for the given rule [J]."""
+    return jkr_constants(pair).work_of_separation(separation)
+
+
+def sticking_velocity(pair: Pair, separation: str = "alpha_s") -> float:
+    """v_s with ½m*v_s² = Ws (8.119) [m/s]; impacts slower than this stick."""
+    return jkr_constants(pair).sticking_velocity(separation)
+
+
+def restitution(pair: Pair, v_impact, separation: str = "alpha_s"):
+    """Closed-form coefficient of restitution e_n = [1 − (v_s/v_ni)²]^½ (8.122); 0 if v_ni ≤ v_s."""
+    v = np.asarray(v_impact, dtype=np.float64)
+    vs = sticking_velocity(pair, separation)
+    return np.where(v > vs, np.sqrt(np.maximum((v - vs) * (v + vs), 0.0)) / v, 0.0)
+
+
+# --- quantities of one impact, by root finding and quadrature of the energy integral ---------
+
+
+def max_compression_s(kappa, v0):
+    """s at the compression turning point, where Ũ(s) = Ũ(s_contact) + v0²/2 (dimensionless)."""
+    kappa, v0 = np.broadcast_arrays(np.asarray(kappa, float), np.asarray(v0, float))
+    out = np.empty(kappa.shape)
+    for i in np.ndindex(kappa.shape):
+        k, v = kappa[i], v0[i]
+        s_c = branch.point("contact", k)
+        level = branch.potential(s_c, k) + 0.5 * v * v
+        hi = max(2.0 * s_c, 1.0)
+        while branch.potential(hi, k) < level:
+            hi *= 2.0
+        out[i] = optimize.brentq(lambda s: branch.potential(s, k) - level, s_c, hi, xtol=1e-300, rtol=1e-15)
+    return out
+
+
+def _potential_drop_over_gap(s, b, kappa):
+    """(Ũ(b) − Ũ(s))/(b − s), evaluated without cancellation as a sum of divided differences."""
+    def dd(k):  # (b^k − s^k)/(b − s)
+        return sum(b**j * s ** (k - 1 - j) for j in range(k))
+
+    return 8.0 / 15.0 * dd(10) - 8.0 / 3.0 * kappa * dd(7) + 2.0 * kappa**2 * dd(4)
+
+
+def contact_time(pair: Pair, v_impact: float, separation: str = "alpha_s") -> float:
+    """Duration of contact from alpha = 0 to separation [s], by quadrature of the energy integral
+    dt = dalpha/|alpha'| along the branch; inf when the pair sticks. Independent of any ODE solver:
+    used to check the time-domain integration."""
+    separation_rule(separation)
+    v = check.real("v_impact", v_impact, low=0.0)
+    if v <= sticking_velocity(pair, separation):
+        return float("inf")
+    sc = impact_scales(pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, v)
+    k, v0 = float(sc.kappa), float(v / sc.V)
+    s_max = float(max_compression_s(k, v0))
+    s_start = branch.point("contact", k)
+    s_end = branch.point(_SEPARATION_POINT[separation], k)
+
+    def integrand(s):  # dα̃/ds / sqrt(2 (Ũ(s_max) − Ũ(s))), times sqrt(s_max − s) for the 'alg' weight
+        return branch.approach_slope(s, k) / np.sqrt(2.0 * _potential_drop_over_gap(s, s_max, k))
+
+    def leg(lo):
+        val, _ = integrate.quad(integrand, lo, s_max, weight="alg", wvar=(0.0, -0.5), epsabs=0.0, epsrel=1e-13, limit=200)
+        return val
+
+    return float((leg(s_start) + leg(s_end)) * sc.T)
+
+
+def hertz_contact_time(pair: Pair, v_impact: float) -> float:
+    """Hertz contact duration 2.9432·alpha_max/v with alpha_max = (15m*v²/(16E*sqrt(R*)))^(2/5) [s].
+    The constant is 0.8·B(2/5, 1/2) from the energy integral."""
+    v = check.real("v_impact", v_impact, low=0.0)
+    alpha_max = (15.0 * pair.m_eff * v**2 / (16.0 * pair.E_eff * np.sqrt(pair.R_eff))) ** 0.4
+    return float(0.8 * special.beta(0.4, 0.5) * alpha_max / v)

@@ -1,0 +1,47 @@
+"""Dimensionless variables for the solver (see :mod:`dynamics.branch` for the force law in them).
+
+The contact-radius scale A is chosen per impact so that every state variable is of order one:
+A is the larger of the JKR scale ``(pi·gamma·R*²/E*)^(1/3)`` and the Hertz scale of the impact,
+``(m*·v²·R*²/E*)^(1/5)`` (at which the impact energy is of order ``E*·A⁵/R*²``). The derived
+scales are the approach ``alpha0 = A²/R*``, force ``F0 = E*·A³/R*``, energy ``F0·alpha0``,
+velocity ``V = sqrt(F0·alpha0/m*)`` and time ``T = alpha0/V``; with them the equation of motion
+``m*·alpha'' = -Fn`` reads ``α̃'' = -F̃``. kappa = (A_JKR/A)^(3/2) lies in [0, 1]: 1 when adhesion
+sets the scale, 0 for Hertz (gamma = 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Scales:
+    """Scales of one impact or of a batch (array fields broadcast together)."""
+
+    A: np.ndarray
+    kappa: np.ndarray
+    alpha0: np.ndarray
+    F0: np.ndarray
+    energy: np.ndarray
+    V: np.ndarray
+    T: np.ndarray
+
+
+def jkr_length(R, E, gamma):
+    """The JKR contact-radius scale (pi·gamma·R*²/E*)^(1/3) [m]; zero for gamma = 0."""
+    return np.cbrt(np.pi * gamma * R**2 / E)
+
+
+def impact_scales(R, E, m, gamma, v) -> Scales:
+    """Scales for impacts at speed ``v`` of pairs with effective R*, E*, m* and surface energy gamma."""
+    R, E, m, gamma, v = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (R, E, m, gamma, v)))
+    a_jkr = jkr_length(R, E, gamma)
+    a_hertz = (m * v**2 * R**2 / E) ** 0.2
+    A = np.maximum(a_jkr, a_hertz)
+    alpha0 = A**2 / R
+    F0 = E * A**3 / R
+    energy = F0 * alpha0
+    V = np.sqrt(energy / m)
+    return Scales(A=A, kappa=(a_jkr / A) ** 1.5, alpha0=alpha0, F0=F0, energy=energy, V=V, T=alpha0 / V)

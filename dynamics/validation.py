@@ -1,0 +1,85 @@
+"""Input checks that fail before any work, naming the field, its value and the valid range."""
+
+from __future__ import annotations
+
+import math
+from numbers import Real
+
+import numpy as np
+
+
+class InputError(ValueError):
+    """An input is outside its valid range. The message names the field, value and range."""
+
+
+def _describe(value: object) -> str:
+    return repr(value) if not isinstance(value, float) else f"{value:.6g}"
+
+
+def real(
+    field: str,
+    value: object,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = True,
+    high_open: bool = False,
+    allow_inf: bool = False,
+) -> float:
+    """Return ``value`` as a float, or raise :class:`InputError` if it is not a real number
+    in the interval given by ``low``/``high`` (open or closed at each end)."""
+    valid = _range_text(low, high, low_open, high_open)
+    if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
+        raise InputError(f"{field} = {_describe(value)} is not a real number; valid range: {valid}")
+    x = float(value)
+    if math.isnan(x) or (math.isinf(x) and not allow_inf):
+        raise InputError(f"{field} = {x} is not finite; valid range: {valid}")
+    below = low is not None and (x <= low if low_open else x < low)
+    above = high is not None and (x >= high if high_open else x > high)
+    if below or above:
+        raise InputError(f"{field} = {_describe(x)} is out of range; valid range: {valid}")
+    return x
+
+
+def real_array(field: str, values: object, **bounds) -> np.ndarray:
+    """Vector form of :func:`real`: every element checked, the first offender named."""
+    shape = np.shape(values)
+    flat = np.asarray(values, dtype=object).ravel()
+    if flat.size == 0:
+        raise InputError(f"{field} is empty; give at least one value")
+    try:
+        out = np.asarray(values, dtype=np.float64).ravel()
+        ok = _all_within(out, **bounds) and not any(isinstance(v, bool) for v in flat[:1])
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:  # slow path only to name the first offending element
+        out = np.array([real(f"{field}[{i}]" if flat.size > 1 else field, v, **bounds)
+                        for i, v in enumerate(flat)])
+    return out.reshape(shape)
+
+
+def _all_within(x: np.ndarray, *, low=None, high=None, low_open=True, high_open=False,
+                allow_inf=False) -> bool:
+    good = ~np.isnan(x) & (np.isfinite(x) | allow_inf)
+    if low is not None:
+        good &= (x > low) if low_open else (x >= low)
+    if high is not None:
+        good &= (x < high) if high_open else (x <= high)
+    return bool(np.all(good))
+
+
+def choice(field: str, value: object, options: tuple[str, ...]) -> str:
+    """Return ``value`` if it is one of ``options``, else raise :class:`InputError`."""
+    if value not in options:
+        raise InputError(f"{field} = {value!r} is not valid; choose one of {', '.join(map(repr, options))}")
+    return value  # type: ignore[return-value]
+
+
+def _range_text(low, high, low_open, high_open) -> str:
+    if low is None and high is None:
+        return "any finite real number"
+    if high is None:
+        return f"{'>' if low_open else '≥'} {low:g}"
+    if low is None:
+        return f"{'<' if high_open else '≤'} {high:g}"
+    return f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
