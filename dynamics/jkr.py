@@ -23,8 +23,8 @@ from . import validation as check
 from .bodies import Pair
 from .scaling import impact_scales, jkr_length
 
+#: Separation rules; each is also the name of its point in :data:`dynamics.branch.CUBE_RATIO`.
 SEPARATION_RULES = ("alpha_s", "pull_off")
-_SEPARATION_POINT = {"alpha_s": "alpha_s", "pull_off": "pull_off"}
 
 
 def separation_rule(value: str) -> str:
@@ -118,6 +118,13 @@ def potential_energy(pair: Pair, a):
     return _jkr_energy(pair) * (branch.potential(s, 1.0) - branch.potential(branch.point("contact", 1.0), 1.0))
 
 
+def branch_work(kappa, separation: str = "alpha_s"):
+    """Dimensionless work of separation Ũ(s_sep) − Ũ(s_contact), in units of the energy scale
+    F0·alpha0 of :mod:`dynamics.scaling` (8.114–8.115 integrated in closed form); vectorised."""
+    s_sep = branch.point(separation_rule(separation), kappa)
+    return branch.potential(s_sep, kappa) - branch.potential(branch.point("contact", kappa), kappa)
+
+
 def _jkr_energy(pair: Pair) -> float:
     """The energy scale F0·alpha0 = E*·A⁵/R*² = pi^(5/3)·(gamma⁵R*⁴/E*²)^(1/3) of the JKR scale."""
     A = jkr_length(pair.R_eff, pair.E_eff, pair.gamma)
@@ -179,9 +186,7 @@ def jkr_constants(pair: Pair) -> JKRConstants:
     A = jkr_length(pair.R_eff, pair.E_eff, pair.gamma)
     alpha0, F0, energy = A**2 / pair.R_eff, pair.E_eff * A**3 / pair.R_eff, _jkr_energy(pair)
     s = {name: branch.point(name, 1.0) for name in branch.CUBE_RATIO}
-    u_contact = branch.potential(s["contact"], 1.0)
-    Ws = energy * (branch.potential(s["alpha_s"], 1.0) - u_contact)
-    Ws_pull = energy * (branch.potential(s["pull_off"], 1.0) - u_contact)
+    Ws, Ws_pull = (energy * branch_work(1.0, rule) for rule in SEPARATION_RULES)
     return JKRConstants(
         Fc=pull_off_force(pair),
         a0=A * s["zero_load"] ** 2,
@@ -254,7 +259,7 @@ def contact_time(pair: Pair, v_impact: float, separation: str = "alpha_s") -> fl
     k, v0 = float(sc.kappa), float(v / sc.V)
     s_max = float(max_compression_s(k, v0))
     s_start = branch.point("contact", k)
-    s_end = branch.point(_SEPARATION_POINT[separation], k)
+    s_end = branch.point(separation, k)
 
     def integrand(s):  # dα̃/ds / sqrt(2 (Ũ(s_max) − Ũ(s))), times sqrt(s_max − s) for the 'alg' weight
         return branch.approach_slope(s, k) / np.sqrt(2.0 * _potential_drop_over_gap(s, s_max, k))
@@ -272,3 +277,25 @@ def hertz_contact_time(pair: Pair, v_impact: float) -> float:
     v = check.real("v_impact", v_impact, low=0.0)
     alpha_max = (15.0 * pair.m_eff * v**2 / (16.0 * pair.E_eff * np.sqrt(pair.R_eff))) ** 0.4
     return float(0.8 * special.beta(0.4, 0.5) * alpha_max / v)
+
+
+def impact_outcomes(pair: Pair, v_impact, separation: str = "alpha_s") -> dict[str, np.ndarray]:
+    """Closed-form outcome of impacts at speeds ``v_impact`` (no time integration): e_n and the
+    rebound speed (8.122), whether the pair sticks, the energy lost (Ws for a rebound, the whole
+    impact energy for a stuck pair), and the state at maximum compression from the energy balance."""
+    v = np.atleast_1d(check.real_array("v_impact", v_impact, low=0.0))
+    e_n = restitution(pair, v, separation)
+    sc = impact_scales(pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, v)
+    s_max = max_compression_s(sc.kappa, v / sc.V)
+    kinetic = 0.5 * pair.m_eff * v**2
+    return dict(
+        v_impact=v,
+        e_n=e_n,
+        v_rebound=e_n * v,
+        stuck=e_n == 0.0,
+        energy_loss=np.where(e_n > 0.0, work_of_separation(pair, separation), kinetic),
+        kinetic_energy=kinetic,
+        alpha_max=sc.alpha0 * branch.approach(s_max, sc.kappa),
+        force_max=sc.F0 * branch.force(s_max, sc.kappa),
+        a_max=sc.A * s_max**2,
+    )

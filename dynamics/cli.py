@@ -1,0 +1,65 @@
+"""The ``jkr-impact`` command line.
+
+``jkr-impact``                      run the built-in default scene, print the verification table
+                                    and write figures to ./jkr-impact-output
+``jkr-impact run SCENE.toml``       run a scene file (``--out DIR``, ``--json``)
+``jkr-impact show-default``         print the default scene, a template for your own
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+DEFAULT_OUT = "jkr-impact-output"
+
+
+def _enable_compilation_cache() -> None:
+    """Persist compiled programs across runs, so a second run skips compilation."""
+    import jax
+
+    cache = os.environ.get("JKR_IMPACT_CACHE", str(Path.home() / ".cache" / "jkr-impact" / "jax"))
+    if cache:
+        jax.config.update("jax_compilation_cache_dir", cache)
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+        jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="jkr-impact", description="Head-on impacts of adhesive elastic spheres on the JKR branch.")
+    sub = p.add_subparsers(dest="command")
+    run = sub.add_parser("run", help="run a scene file")
+    run.add_argument("scene", help="scene file (TOML); see `jkr-impact show-default`")
+    run.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
+    run.add_argument("--json", action="store_true", help="print machine-readable results instead of tables")
+    sub.add_parser("show-default", help="print the built-in default scene")
+    p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder of the default run (default: {DEFAULT_OUT})")
+    p.add_argument("--json", action="store_true", help="print machine-readable results instead of tables")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    from .scene import SceneError, default_scene, default_scene_text, load_scene
+
+    if args.command == "show-default":
+        print(default_scene_text(), end="")
+        return 0
+    try:
+        scene = load_scene(args.scene) if args.command == "run" else default_scene()
+    except SceneError as exc:
+        print(f"jkr-impact: error: {exc}", file=sys.stderr)
+        return 2
+    _enable_compilation_cache()
+    from .runner import run_scene
+
+    run = run_scene(scene, args.out, progress=not args.json)
+    print(json.dumps(run.as_json(), indent=1) if args.json else run.text())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

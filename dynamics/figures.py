@@ -1,0 +1,112 @@
+"""Figures of a scene run (matplotlib, written as PNG): Figs. 8.21 and 8.22 of the seed with the
+simulation on them, and time histories of representative impacts."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from . import jkr
+from .bodies import Pair
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _label(r, v_stick) -> str:
+    return f"v/v_s = {r.v_impact / v_stick:.3g}" + (" (stuck)" if r.stuck else f", e_n = {r.e_n:.3f}")
+
+
+def force_approach(pair: Pair, impacts, separation: str, path: Path) -> None:
+    """Fn/Fc against alpha/|alpha_s| along the stable branch (8.97, 8.102; Fig. 8.21) with the
+    simulated paths of the impacts up to 3·v_s (faster ones would dwarf the adhesive part), the
+    jumps at contact and separation, and the points A (contact), S (alpha_s) and C (pull-off)."""
+    plt = _pyplot()
+    c = jkr.jkr_constants(pair)
+    v_stick = c.sticking_velocity(separation)
+    slow = [r for r in impacts if r.v_impact <= 3.0 * v_stick]
+    impacts = slow or [min(impacts, key=lambda r: r.v_impact)]
+    a_top = max(float(np.max(r.trajectory.a)) for r in impacts)
+    a = np.linspace(c.a_s, max(a_top, 1.5 * c.a0), 600)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    ax.plot(jkr.approach(pair, a) / -c.alpha_s, jkr.force(pair, a) / c.Fc, color="0.6", lw=4, label="JKR branch (8.97, 8.102)")
+    for r in impacts:
+        tr, on = r.trajectory, r.trajectory.a > 0
+        line, = ax.plot(tr.alpha[on] / -c.alpha_s, tr.Fn[on] / c.Fc, lw=1.2, label=_label(r, v_stick))
+        jumps = [(0.0, c.F_contact)] + ([] if r.stuck else [(r.alpha_end, tr.Fn[on][-1])])
+        for x, y in jumps:  # the force jumps at contact (0 to -8/9 Fc) and at separation (to 0)
+            ax.plot([x / -c.alpha_s] * 2, [0.0, y / c.Fc], ls="--", lw=0.8, color=line.get_color())
+    for name, x, y in (("A", 0.0, c.F_contact), ("S", c.alpha_s, c.F_s), ("C", c.alpha_c, -c.Fc)):
+        ax.plot(x / -c.alpha_s, y / c.Fc, "ko", ms=4)
+        ax.annotate(name, (x / -c.alpha_s, y / c.Fc), textcoords="offset points", xytext=(6, -10))
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.axvline(0.0, color="k", lw=0.5)
+    ax.set(xlabel=r"approach $\alpha/|\alpha_s|$", ylabel=r"force $F_n/F_c$", title=f"Force–approach ({separation} rule)")
+    ax.legend(fontsize=8)
+    _save(fig, path)
+
+
+def restitution(pair: Pair, result, separation: str, path: Path) -> None:
+    """e_n against v_s/v_ni: the closed form (8.122, Fig. 8.22) and the integrated impacts."""
+    plt = _pyplot()
+    v_stick = jkr.sticking_velocity(pair, separation)
+    x = np.linspace(0.0, 1.0, 400)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    ax.plot(x, np.sqrt(1.0 - x**2), color="0.6", lw=3, label=r"closed form $[1-(v_s/v_{ni})^2]^{1/2}$")
+    ratio = v_stick / np.asarray(result.v_impact)
+    ax.plot(ratio, result.e_n, "o", mfc="none", color="C3", label="time integration")
+    ax.set(xlabel=r"$v_s/v_{ni}$", ylabel=r"$e_n$", xlim=(0.0, max(1.05, float(np.max(ratio)) * 1.02)), ylim=(-0.02, 1.02),
+           title=f"Coefficient of restitution ({separation} rule)")
+    ax.legend()
+    _save(fig, path)
+
+
+def time_history(pair: Pair, impacts, separation: str, path: Path) -> None:
+    """alpha(t) and Fn(t) of representative impacts, each scaled by its own maximum (impacts of
+    very different speeds share the axes), time in units of each one's contact time."""
+    plt = _pyplot()
+    v_stick = jkr.sticking_velocity(pair, separation)
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(6.4, 6.4))
+    for r in impacts:
+        tr = r.trajectory
+        scale = r.contact_time if np.isfinite(r.contact_time) else tr.t[-1] - r.t_contact
+        t = (tr.t - r.t_contact) / scale
+        top.plot(t, tr.alpha / r.alpha_max, label=_label(r, v_stick) + f", alpha_max = {r.alpha_max:.3g} m")
+        bottom.plot(t, tr.Fn / r.force_max, label=f"F_max = {r.force_max:.3g} N")
+    top.set(ylabel=r"$\alpha/\alpha_{max}$", title="Time histories (t = 0 at contact)")
+    bottom.set(ylabel=r"$F_n/F_{max}$", xlabel=r"$t/t_c$ (stuck pairs: to the first turning point in tension)")
+    for ax in (top, bottom):
+        ax.axhline(0.0, color="k", lw=0.5)
+    top.legend(fontsize=8)
+    bottom.legend(fontsize=8)
+    _save(fig, path)
+
+
+def energy_budget(impact, path: Path) -> None:
+    """Kinetic, branch potential and dissipated energy of one impact, and their sum."""
+    plt = _pyplot()
+    tr = impact.trajectory
+    ke0 = impact.kinetic_energy
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    t = (tr.t - impact.t_contact) * 1e9
+    for values, name in ((tr.kinetic, "kinetic"), (tr.potential, "stored on the branch"), (tr.dissipated, "dissipated (Ws)"),
+                         (tr.energy, "total")):
+        ax.plot(t, values / ke0, label=name, lw=2 if name == "total" else 1.2)
+    ax.set(xlabel="t − t_contact [ns]", ylabel="energy / impact kinetic energy", title=f"Energy budget, v_ni = {impact.v_impact:.4g} m/s")
+    ax.legend()
+    _save(fig, path)
+
+
+def _save(fig, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)

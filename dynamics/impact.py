@@ -1,0 +1,335 @@
+"""Head-on impacts in time: the public simulation API.
+
+``simulate_impact`` and ``simulate_impacts`` integrate m*·alpha'' = −Fn(alpha) through the three
+phases of an impact:
+
+* approach: force-free flight from alpha = −gap (no force acts before the surfaces touch);
+* contact: from alpha = 0, where contact forms and the force jumps to −(8/9)·Fc (point A of
+  Fig. 8.21), along the stable JKR branch to separation or, for a bound pair, to its first turning
+  point in tension (integrated by :mod:`dynamics.integrator`);
+* separated: force-free flight at the rebound velocity.
+
+The free flights are solved exactly (alpha is linear in t: the solution of a force-free ODE, no
+approximation), so no solver time is spent on them; the contact phase and its events are
+integrated. The rebound velocity, the energy loss and every reported state come from the
+integrated state; the closed form (:mod:`dynamics.jkr`) sits beside them only for comparison.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, fields, replace
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import branch, jkr
+from . import validation as check
+from .bodies import Pair
+from .integrator import SOLVERS, Settings, contact_batch
+from .scaling import impact_scales
+
+#: The accurate setting: |e_n − closed form| ≤ 1e-9 over the documented range (docs/numerics.md).
+DEFAULT_SOLVER, DEFAULT_RTOL, DEFAULT_ATOL = "Dopri8", 1e-12, 1e-12
+#: Largest number of impacts in one compiled call; batches are padded to a power of two up to it,
+#: so the number of distinct compiled shapes stays small.
+CHUNK = 1024
+
+
+class IntegrationError(RuntimeError):
+    """The solver failed (step limit reached or no event found): no result is returned."""
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Time history of one impact, SI units. Energies [J] are relative to the instant of contact:
+    ``kinetic + potential + dissipated`` is the impact kinetic energy throughout."""
+
+    t: np.ndarray
+    alpha: np.ndarray
+    alpha_dot: np.ndarray
+    Fn: np.ndarray
+    a: np.ndarray
+    kinetic: np.ndarray
+    potential: np.ndarray
+    dissipated: np.ndarray
+
+    @property
+    def energy(self) -> np.ndarray:
+        return self.kinetic + self.potential + self.dissipated
+
+
+@dataclass(frozen=True)
+class ImpactResult:
+    """Outcome of one impact (float fields) or of a batch (array fields, one entry per impact).
+
+    From the integrated state: ``e_n``, ``v_rebound`` [m/s], ``energy_loss`` [J] (kinetic energy
+    before minus after; the whole impact energy for a stuck pair), ``stuck``, the event times
+    ``t_contact``, ``t_max``, ``t_separation`` and ``contact_time`` [s] (inf when stuck),
+    ``alpha_max`` [m], ``force_max`` [N], ``a_max`` [m] at maximum compression, ``alpha_end`` [m]
+    (separation or turning point in tension), ``energy_drift`` [J] (first integral at the end of
+    contact minus at its start) and ``steps``. Closed form beside them: ``Ws``, ``e_n_closed``,
+    and the differences ``de_n = e_n − e_n_closed`` and ``dW = energy_loss − Ws`` (for rebounds).
+    """
+
+    v_impact: np.ndarray
+    separation: str
+    e_n: np.ndarray
+    v_rebound: np.ndarray
+    energy_loss: np.ndarray
+    kinetic_energy: np.ndarray
+    stuck: np.ndarray
+    t_contact: np.ndarray
+    t_max: np.ndarray
+    t_separation: np.ndarray
+    contact_time: np.ndarray
+    alpha_max: np.ndarray
+    force_max: np.ndarray
+    a_max: np.ndarray
+    alpha_end: np.ndarray
+    energy_drift: np.ndarray
+    steps: np.ndarray
+    Ws: np.ndarray
+    v_stick: np.ndarray
+    e_n_closed: np.ndarray
+    de_n: np.ndarray
+    dW: np.ndarray
+    trajectory: Trajectory | tuple[Trajectory, ...] | None = None
+    #: Wall-clock seconds of the whole call: ``compile`` (0 when already compiled) and ``run``.
+    timing: dict | None = None
+
+    def __len__(self) -> int:
+        return int(np.size(self.v_impact))
+
+    def __getitem__(self, i: int) -> "ImpactResult":
+        """The i-th impact of a batch, as a result with float fields."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        batch_level = {"separation", "trajectory", "timing"}
+        out = {k: np.asarray(v)[i].item() for k, v in values.items() if k not in batch_level}
+        traj = self.trajectory[i] if isinstance(self.trajectory, tuple) else None
+        return ImpactResult(**out, separation=self.separation, trajectory=traj, timing=self.timing)
+
+    def as_dict(self) -> dict:
+        """Plain Python values (lists for batches), JSON-ready except that inf stays inf."""
+        out = {}
+        for f in fields(self):
+            if f.name in ("trajectory", "timing"):
+                continue
+            v = getattr(self, f.name)
+            out[f.name] = v if isinstance(v, str) else np.asarray(v).tolist()
+        return out
+
+
+def simulate_impact(
+    pair: Pair,
+    v_impact: float,
+    *,
+    gap: float = 0.0,
+    separation: str = "alpha_s",
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    solver: str = DEFAULT_SOLVER,
+    trajectory: bool = False,
+    samples: int = 400,
+    max_steps: int = 4096,
+) -> ImpactResult:
+    """Integrate one head-on impact of ``pair`` at approach speed ``v_impact`` [m/s].
+
+    Args:
+        gap: initial surface gap [m] ≥ 0; the approach over it is exact free flight.
+        separation: ``"alpha_s"`` (seed, Thornton & Ning) or ``"pull_off"`` (Fn = −Fc, LAMMPS).
+        rtol, atol: solver tolerances on the dimensionless state (all of order one).
+        solver: one of ``"Tsit5"``, ``"Dopri5"``, ``"Dopri8"``.
+        trajectory: also return the time history (``samples`` points per contact phase).
+        max_steps: step limit of each solve; reaching it raises :class:`IntegrationError`.
+
+    Returns:
+        An :class:`ImpactResult` with float fields.
+    """
+    v = check.real("v_impact", v_impact, low=0.0)
+    result = simulate_impacts(pair, [v], gap=gap, separation=separation, rtol=rtol, atol=atol, solver=solver,
+                              trajectory=trajectory, samples=samples, max_steps=max_steps)
+    return result[0]
+
+
+def simulate_impacts(
+    pairs: Pair | Sequence[Pair],
+    v_impact,
+    *,
+    gap: float = 0.0,
+    separation: str = "alpha_s",
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    solver: str = DEFAULT_SOLVER,
+    trajectory: bool = False,
+    samples: int = 400,
+    max_steps: int = 4096,
+    progress: bool = False,
+) -> ImpactResult:
+    """Many impacts in one compiled, vectorised call; same numbers as :func:`simulate_impact`.
+
+    ``pairs`` is one pair or a sequence; ``v_impact`` a 1-D array of speeds [m/s]. One pair with
+    many speeds, many pairs at one speed, or equal-length sequences of both. Other arguments as
+    for :func:`simulate_impact`; ``progress`` shows a progress bar over compiled chunks.
+    """
+    pair_list, v = _broadcast_inputs(pairs, v_impact)
+    gap = check.real("gap", gap, low=0.0, low_open=False)
+    jkr.separation_rule(separation)
+    settings = _settings(solver, rtol, atol, max_steps, samples if trajectory else 0)
+    if not jax.config.jax_enable_x64:
+        raise RuntimeError("jax_enable_x64 was switched off after importing dynamics; this solver runs in float64 only")
+
+    R, E, m, gamma = (np.array([getattr(p, name) for p in pair_list]) for name in ("R_eff", "E_eff", "m_eff", "gamma"))
+    sc = impact_scales(R, E, m, gamma, v)
+    s_sep = branch.point(separation, sc.kappa)
+    timing = {"compile": 0.0, "run": 0.0}
+    sol = _run_chunked(sc.kappa, v / sc.V, s_sep, settings, progress, timing)
+    if not np.all(sol["ok"]):
+        bad = np.flatnonzero(~sol["ok"])
+        raise IntegrationError(
+            f"the solver failed for {bad.size} of {v.size} impacts (first: index {bad[0]}, v_impact = {v[bad[0]]:.6g} m/s, "
+            f"{pair_list[bad[0]]}); raise max_steps (now {max_steps}) or loosen rtol/atol"
+        )
+    return replace(_assemble(sol, sc, m, v, gap, separation, settings), timing=timing)
+
+
+def _broadcast_inputs(pairs, v_impact) -> tuple[list[Pair], np.ndarray]:
+    pair_list = [pairs] if isinstance(pairs, Pair) else list(pairs)
+    for i, p in enumerate(pair_list):
+        if not isinstance(p, Pair):
+            raise check.InputError(f"pairs[{i}] = {p!r} is not a Pair")
+    if not pair_list:
+        raise check.InputError("pairs is empty; give at least one Pair")
+    v = np.atleast_1d(check.real_array("v_impact", v_impact, low=0.0))
+    if v.ndim != 1:
+        raise check.InputError(f"v_impact must be a scalar or a 1-D sequence, got shape {v.shape}")
+    if len(pair_list) == 1:
+        pair_list = pair_list * v.size
+    elif v.size == 1:
+        v = np.full(len(pair_list), v[0])
+    elif v.size != len(pair_list):
+        raise check.InputError(f"got {len(pair_list)} pairs and {v.size} velocities; give one of either, or equally many")
+    return pair_list, v
+
+
+def _settings(solver, rtol, atol, max_steps, samples) -> Settings:
+    check.choice("solver", solver, tuple(SOLVERS))
+    rtol = check.real("rtol", rtol, low=1e-15, high=1e-2, low_open=False)
+    atol = check.real("atol", atol, low=1e-15, high=1e-2, low_open=False)
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 16:
+        raise check.InputError(f"max_steps = {max_steps!r} is not valid; valid range: integer ≥ 16")
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
+        raise check.InputError(f"samples = {samples!r} is not valid; valid range: integer ≥ 2")
+    return Settings(solver=solver, rtol=rtol, atol=atol, max_steps=max_steps, samples=samples)
+
+
+@functools.cache
+def _executable(width: int, settings: Settings):
+    """The contact batch compiled ahead of time for ``width`` impacts, and its compile seconds.
+    (With the persistent compilation cache on, "compiling" may be a load from disk.)"""
+    spec = jax.ShapeDtypeStruct((width,), jnp.float64)
+    start = time.perf_counter()
+    executable = contact_batch.lower(spec, spec, spec, settings).compile()
+    return executable, time.perf_counter() - start
+
+
+def _run_chunked(kappa, v0, s_sep, settings: Settings, progress: bool, timing: dict) -> dict[str, np.ndarray]:
+    """Run the compiled batch in chunks of at most CHUNK impacts, each padded to a power of two."""
+    n = kappa.size
+    starts = range(0, n, CHUNK)
+    if progress and n > CHUNK:
+        from tqdm import tqdm
+
+        starts = tqdm(starts, total=math.ceil(n / CHUNK), unit="chunk", desc=f"{n} impacts")
+    pieces = []
+    for lo in starts:
+        hi = min(lo + CHUNK, n)
+        width = 1 << (hi - lo - 1).bit_length()
+        pad = np.r_[np.arange(lo, hi), np.full(width - (hi - lo), hi - 1)]  # repeat the last impact
+        compiled = _executable.cache_info().currsize
+        executable, seconds = _executable(width, settings)
+        if _executable.cache_info().currsize > compiled:
+            timing["compile"] += seconds
+        start = time.perf_counter()
+        out = executable(jnp.asarray(kappa[pad]), jnp.asarray(v0[pad]), jnp.asarray(s_sep[pad]))
+        out = jax.block_until_ready(out)
+        timing["run"] += time.perf_counter() - start
+        pieces.append(jax.tree.map(lambda x: np.asarray(x)[: hi - lo], out._asdict()))
+    return {k: (np.concatenate([p[k] for p in pieces]) if k != "samples" else
+                tuple(np.concatenate([p[k][i] for p in pieces]) for i in range(3))) for k in pieces[0]}
+
+
+def _assemble(sol, sc, m, v, gap, separation, settings) -> ImpactResult:
+    k, v0 = sc.kappa, v / sc.V
+    separated = sol["separated"]
+    v_rebound = np.where(separated, -sol["v_end"] * sc.V, 0.0)
+    kinetic = 0.5 * m * v**2
+    energy_loss = 0.5 * m * (v - v_rebound) * (v + v_rebound)
+    Ws = sc.energy * jkr.branch_work(k, separation)
+    v_stick = np.sqrt(2.0 * Ws / m)
+    e_n_closed = np.where(v > v_stick, np.sqrt(np.maximum((v - v_stick) * (v + v_stick), 0.0)) / v, 0.0)
+    e_n = v_rebound / v
+    t_contact = gap / v
+    contact_time = np.where(separated, sol["t_end"] * sc.T, np.inf)
+    u_contact = branch.potential(branch.point("contact", k), k)
+    drift = sc.energy * ((0.5 * sol["v_end"] ** 2 + branch.potential(sol["s_end"], k)) - (0.5 * v0**2 + u_contact))
+    result = ImpactResult(
+        v_impact=v,
+        separation=separation,
+        e_n=e_n,
+        v_rebound=v_rebound,
+        energy_loss=energy_loss,
+        kinetic_energy=kinetic,
+        stuck=~separated,
+        t_contact=t_contact,
+        t_max=t_contact + sol["t_max"] * sc.T,
+        t_separation=t_contact + contact_time,
+        contact_time=contact_time,
+        alpha_max=sc.alpha0 * branch.approach(sol["s_max"], k),
+        force_max=sc.F0 * branch.force(sol["s_max"], k),
+        a_max=sc.A * sol["s_max"] ** 2,
+        alpha_end=sc.alpha0 * branch.approach(sol["s_end"], k),
+        energy_drift=drift,
+        steps=sol["steps"],
+        Ws=Ws,
+        v_stick=v_stick,
+        e_n_closed=e_n_closed,
+        de_n=e_n - e_n_closed,
+        dW=np.where(separated, energy_loss - Ws, 0.0),
+    )
+    if settings.samples:
+        result = replace(result, trajectory=tuple(_trajectory(result[i], sol, sc, m, i, gap, settings.samples)
+                                                  for i in range(len(result))))
+    return result
+
+
+def _trajectory(r: ImpactResult, sol, sc, m, i: int, gap: float, n: int) -> Trajectory:
+    """Approach flight, the two integrated contact solves (dense output), and the flight after."""
+    k = sc.kappa[i]
+    s, vt, tt = (x[i] for x in sol["samples"])
+    t_c = r.t_contact + tt * sc.T[i]
+    alpha_c = sc.alpha0[i] * branch.approach(s, k)
+    u = sc.energy[i] * (branch.potential(s, k) - branch.potential(branch.point("contact", k), k))
+    ke = 0.5 * m[i] * (vt * sc.V[i]) ** 2
+    contact = dict(t=t_c, alpha=alpha_c, alpha_dot=vt * sc.V[i], Fn=sc.F0[i] * branch.force(s, k),
+                   a=sc.A[i] * s**2, kinetic=ke, potential=u, dissipated=np.zeros_like(s))
+    flight_time = max(r.t_contact, 0.25 * float(tt[-1] * sc.T[i]))
+    segments = []
+    if gap > 0.0:
+        segments.append(_flight(np.linspace(0.0, r.t_contact, 50, endpoint=False), -gap, 0.0, r.v_impact, m[i], 0.0))
+    segments.append(contact)
+    if not r.stuck:
+        t_after = r.t_separation + np.linspace(0.0, flight_time, 50)[1:]
+        segments.append(_flight(t_after, r.alpha_end, r.t_separation, -r.v_rebound, m[i], r.energy_loss))
+    return Trajectory(**{key: np.concatenate([seg[key] for seg in segments]) for key in contact})
+
+
+def _flight(t, alpha_start, t_start, velocity, m, dissipated) -> dict[str, np.ndarray]:
+    """Force-free flight: alpha linear in t, no contact."""
+    zeros = np.zeros_like(t)
+    return dict(t=t, alpha=alpha_start + velocity * (t - t_start), alpha_dot=zeros + velocity, Fn=zeros, a=zeros,
+                kinetic=zeros + 0.5 * m * velocity**2, potential=zeros, dissipated=zeros + dissipated)

@@ -1,0 +1,58 @@
+"""Plain-text tables of a scene run: the pair's constants, outcomes, and the verification table."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .bodies import Pair, Wall
+from .jkr import JKRConstants
+
+
+def constants_table(pair: Pair, c: JKRConstants, separation: str) -> str:
+    body2 = "flat wall" if isinstance(pair.body2, Wall) else f"R2 = {pair.body2.radius:.4g} m"
+    rows = [
+        ("bodies", f"R1 = {pair.body1.radius:.4g} m, {body2}" if not isinstance(pair.body1, Wall) else f"wall, {body2}"),
+        ("R*, E*, m*", f"{pair.R_eff:.6g} m, {pair.E_eff:.6g} Pa, {pair.m_eff:.6g} kg"),
+        ("gamma (w = 2 gamma)", f"{pair.gamma:.6g} J/m^2 ({pair.work_of_adhesion:.6g} J/m^2)"),
+        ("pull-off force Fc = 3 pi gamma R*", f"{c.Fc:.6g} N"),
+        ("a0, a_c, a_s", f"{c.a0:.6g} m, {c.a_c:.6g} m, {c.a_s:.6g} m"),
+        ("alpha_c, alpha_s", f"{c.alpha_c:.6g} m, {c.alpha_s:.6g} m"),
+        (f"Ws, v_s ({separation})", f"{c.work_of_separation(separation):.6g} J, {c.sticking_velocity(separation):.6g} m/s"),
+    ]
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)
+
+
+def verification_table(r, v_stick: float, contact_time_quadrature: np.ndarray) -> str:
+    """One row per impact: integrated against closed form, with the contact time against quadrature."""
+    head = (f"{'v/v_s':>9} {'e_n (sim)':>17} {'e_n (closed)':>17} {'de_n':>9} {'E loss [J]':>12} {'Ws [J]':>12}"
+            f" {'(dE-Ws)/KE':>10} {'t_c [s]':>12} {'dt_c/t_c':>9} {'steps':>5}")
+    lines = [head, "-" * len(head)]
+    for i in range(len(r)):
+        x = r[i]
+        if x.stuck:
+            lines.append(f"{x.v_impact / v_stick:>9.4g} {'stuck':>17} {'stuck':>17} {'':>9} {x.energy_loss:>12.5e} {x.Ws:>12.5e}"
+                         f" {'':>10} {'inf':>12} {'':>9} {x.steps:>5}")
+            continue
+        dt = x.contact_time / contact_time_quadrature[i] - 1.0
+        lines.append(f"{x.v_impact / v_stick:>9.4g} {x.e_n:>17.14f} {x.e_n_closed:>17.14f} {x.de_n:>9.1e} {x.energy_loss:>12.5e}"
+                     f" {x.Ws:>12.5e} {x.dW / x.kinetic_energy:>10.1e} {x.contact_time:>12.5e} {dt:>9.1e} {x.steps:>5}")
+    return "\n".join(lines)
+
+
+def outcomes_table(o: dict, v_stick: float) -> str:
+    head = f"{'v/v_s':>9} {'v [m/s]':>12} {'e_n':>10} {'v_r [m/s]':>12} {'E loss [J]':>12} {'alpha_max [m]':>14} {'F_max [N]':>12}"
+    lines = [head, "-" * len(head)]
+    for i in range(o["v_impact"].size):
+        e = "stuck" if o["stuck"][i] else f"{o['e_n'][i]:.8f}"
+        lines.append(f"{o['v_impact'][i] / v_stick:>9.4g} {o['v_impact'][i]:>12.5e} {e:>10} {o['v_rebound'][i]:>12.5e}"
+                     f" {o['energy_loss'][i]:>12.5e} {o['alpha_max'][i]:>14.5e} {o['force_max'][i]:>12.5e}")
+    return "\n".join(lines)
+
+
+def summary_line(r) -> str:
+    de = np.abs(np.where(r.stuck, 0.0, r.de_n)).max()
+    dw = np.abs(r.dW / r.kinetic_energy).max()
+    t = r.timing
+    return (f"{len(r)} impacts: max |de_n| = {de:.2e}, max |dE - Ws|/KE = {dw:.2e}; "
+            f"compile {t['compile']:.2f} s, run {t['run']:.3f} s ({1e6 * t['run'] / len(r):.1f} us per impact)")

@@ -1,0 +1,263 @@
+"""Scene files: a TOML description of bodies, contact, impact speeds, solver and outputs.
+
+See ``docs/scenes.md`` for the format and ``dynamics/scenes/default.toml`` for an example. Every
+problem is reported as :class:`SceneError` naming the key and its line before any work is done.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from . import jkr
+from . import validation as check
+from .bodies import Material, Pair, Sphere, Wall
+from .integrator import SOLVERS
+
+#: What a scene can ask for, cheapest first (docs/scenes.md says what each one costs).
+REQUESTS = ("outcomes", "verification", "trajectories", "figures")
+
+_TOP_KEYS = {"name", "materials", "body1", "body2", "contact", "impact", "solver", "output"}
+_KEYS = {
+    "body1": {"radius", "material", "mass", "wall"},
+    "body2": {"radius", "material", "mass", "wall"},
+    "contact": {"gamma", "work_of_adhesion", "separation"},
+    "impact": {"velocity", "v_over_v_stick", "gap"},
+    "solver": {"method", "rtol", "atol", "max_steps"},
+    "output": {"requests"},
+}
+_RANGE_KEYS = {"start", "stop", "num", "spacing"}
+
+
+class SceneError(check.InputError):
+    """A scene file is malformed or holds an invalid value; the message names key and line."""
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    pair: Pair
+    separation: str
+    velocities: np.ndarray  # [m/s]
+    gap: float
+    solver: str
+    rtol: float
+    atol: float
+    max_steps: int
+    requests: tuple[str, ...]
+    source: str
+
+    def wants(self, request: str) -> bool:
+        return request in self.requests
+
+
+def default_scene_text() -> str:
+    return resources.files("dynamics").joinpath("scenes/default.toml").read_text(encoding="utf-8")
+
+
+def load_scene(path: str | Path) -> Scene:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SceneError(f"cannot read scene file {str(path)!r}: {exc.strerror}") from None
+    return parse_scene(text, source=str(path))
+
+
+def default_scene() -> Scene:
+    return parse_scene(default_scene_text(), source="built-in default scene")
+
+
+def parse_scene(text: str, source: str = "<scene>") -> Scene:
+    """Parse and validate a scene; raises :class:`SceneError` naming the key and its line."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{source}: not valid TOML: {exc}") from None
+    where = _Locator(text, source)
+    try:
+        return _build(data, where, source)
+    except SceneError:
+        raise
+    except check.InputError as exc:  # a value rejected by the physics classes
+        raise SceneError(f"{source}: {exc}") from None
+
+
+class _Locator:
+    """Finds the line of ``table.key`` in the scene text, for error messages."""
+
+    def __init__(self, text: str, source: str):
+        self.lines, self.source = text.splitlines(), source
+
+    def line(self, table: str, key: str | None) -> int | None:
+        current = ""
+        for number, raw in enumerate(self.lines, start=1):
+            line = raw.split("#", 1)[0].strip()
+            header = re.fullmatch(r"\[\s*([^\]]+?)\s*\]", line)
+            if header:
+                current = header.group(1).replace('"', "")
+                if key is None and current == table:
+                    return number
+                continue
+            if key is not None and current == table and re.match(rf'"?{re.escape(key)}"?\s*=', line):
+                return number
+        return None
+
+    def error(self, table: str, key: str | None, message: str, *, named: bool = False) -> SceneError:
+        """A SceneError at ``table.key``; ``named`` if ``message`` already starts with the key."""
+        line = self.line(table, key)
+        at = f", line {line}" if line else ""
+        name = "" if named else ".".join(x for x in (table, key) if x) + ": "
+        return SceneError(f"{self.source}{at}: {name}{message}")
+
+    def real(self, table: str, key: str, value, **bounds) -> float:
+        try:
+            return check.real(f"{table}.{key}", value, **bounds)
+        except check.InputError as exc:
+            raise self.error(table, key, str(exc), named=True) from None
+
+
+def _build(data: dict, where: _Locator, source: str) -> Scene:
+    _reject_unknown(data, _TOP_KEYS, "", where)
+    for table, keys in _KEYS.items():
+        if table in data:
+            if not isinstance(data[table], dict):
+                raise where.error(table, None, "must be a table")
+            _reject_unknown(data[table], keys, table, where)
+    materials = _materials(data.get("materials", {}), where)
+    body1, body2 = (_body(data.get(name), name, materials, where) for name in ("body1", "body2"))
+    if isinstance(body1, Wall) and isinstance(body2, Wall):
+        raise where.error("body2", "wall", "both bodies are walls; at least one must be a sphere")
+    contact = data.get("contact", {})
+    separation = contact.get("separation", "alpha_s")
+    if separation not in jkr.SEPARATION_RULES:
+        raise where.error("contact", "separation", f"{separation!r} is not valid; choose one of {', '.join(map(repr, jkr.SEPARATION_RULES))}")
+    pair = Pair(body1, body2, _gamma(contact, where))
+    velocities = _velocities(data.get("impact", {}), pair, separation, where)
+    impact = data.get("impact", {})
+    solver = data.get("solver", {})
+    method = solver.get("method", "Dopri8")
+    if method not in SOLVERS:
+        raise where.error("solver", "method", f"{method!r} is not valid; choose one of {', '.join(map(repr, SOLVERS))}")
+    max_steps = solver.get("max_steps", 4096)
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 16:
+        raise where.error("solver", "max_steps", f"{max_steps!r} is not valid; valid range: integer ≥ 16")
+    requests = data.get("output", {}).get("requests", ["outcomes", "verification"])
+    if not isinstance(requests, list) or not requests or any(r not in REQUESTS for r in requests):
+        raise where.error("output", "requests", f"{requests!r} is not valid; give a non-empty list of {', '.join(map(repr, REQUESTS))}")
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise where.error("", "name", "must be a string")
+    return Scene(
+        name=name,
+        pair=pair,
+        separation=separation,
+        velocities=velocities,
+        gap=where.real("impact", "gap", impact.get("gap", 0.0), low=0.0, low_open=False),
+        solver=method,
+        rtol=where.real("solver", "rtol", solver.get("rtol", 1e-12), low=1e-15, high=1e-2, low_open=False),
+        atol=where.real("solver", "atol", solver.get("atol", 1e-12), low=1e-15, high=1e-2, low_open=False),
+        max_steps=max_steps,
+        requests=tuple(dict.fromkeys(requests)),
+        source=source,
+    )
+
+
+def _reject_unknown(table: dict, known: set[str], name: str, where: _Locator) -> None:
+    for key in table:
+        if key not in known:
+            raise where.error(name, key, f"unknown key; known keys here: {', '.join(sorted(known))}")
+
+
+def _materials(table: dict, where: _Locator) -> dict[str, Material]:
+    if not isinstance(table, dict):
+        raise where.error("materials", None, "must be a table of named materials")
+    out = {}
+    for name, props in table.items():
+        section = f"materials.{name}"
+        if not isinstance(props, dict):
+            raise where.error(section, None, "must be a table with E, nu, rho")
+        _reject_unknown(props, {"E", "nu", "rho"}, section, where)
+        for key in ("E", "nu", "rho"):
+            if key not in props:
+                raise where.error(section, None, f"missing key {key!r}")
+        out[name] = Material(
+            E=where.real(section, "E", props["E"], low=0.0),
+            nu=where.real(section, "nu", props["nu"], low=-1.0, high=0.5),
+            rho=where.real(section, "rho", props["rho"], low=0.0),
+            name=name,
+        )
+    return out
+
+
+def _body(table: dict | None, name: str, materials: dict[str, Material], where: _Locator):
+    if table is None:
+        raise where.error(name, None, f"missing table [{name}]")
+    material = table.get("material")
+    if material not in materials:
+        known = ", ".join(sorted(materials)) or "none defined"
+        raise where.error(name, "material", f"{material!r} is not a material of this scene (known: {known})")
+    wall = table.get("wall", False)
+    if not isinstance(wall, bool):
+        raise where.error(name, "wall", f"{wall!r} is not true or false")
+    if wall:
+        for key in ("radius", "mass"):
+            if key in table:
+                raise where.error(name, key, "a wall is flat and immovable: it takes no radius or mass")
+        return Wall(materials[material])
+    if "radius" not in table:
+        raise where.error(name, None, "missing key 'radius' (or set wall = true)")
+    mass = table.get("mass")
+    return Sphere(
+        radius=where.real(name, "radius", table["radius"], low=0.0),
+        material=materials[material],
+        mass=None if mass is None else where.real(name, "mass", mass, low=0.0),
+    )
+
+
+def _gamma(contact: dict, where: _Locator) -> float:
+    if ("gamma" in contact) == ("work_of_adhesion" in contact):
+        raise where.error("contact", None, "give exactly one of gamma (Fc = 3·pi·gamma·R*) and work_of_adhesion (w = 2·gamma)")
+    if "gamma" in contact:
+        return where.real("contact", "gamma", contact["gamma"], low=0.0, low_open=False)
+    return where.real("contact", "work_of_adhesion", contact["work_of_adhesion"], low=0.0, low_open=False) / 2.0
+
+
+def _velocities(impact: dict, pair: Pair, separation: str, where: _Locator) -> np.ndarray:
+    if ("velocity" in impact) == ("v_over_v_stick" in impact):
+        raise where.error("impact", None, "give exactly one of velocity [m/s] and v_over_v_stick")
+    key = "velocity" if "velocity" in impact else "v_over_v_stick"
+    values = _list_or_range(impact[key], key, where)
+    if key == "v_over_v_stick":
+        v_stick = jkr.sticking_velocity(pair, separation)
+        if v_stick == 0.0:
+            raise where.error("impact", key, "the pair has no sticking velocity (gamma = 0); give velocity [m/s] instead")
+        values = values * v_stick
+    return values
+
+
+def _list_or_range(value, key: str, where: _Locator) -> np.ndarray:
+    if isinstance(value, dict):
+        _reject_unknown(value, _RANGE_KEYS, f"impact.{key}", where)
+        try:
+            start = check.real(f"impact.{key}.start", value.get("start"), low=0.0)
+            stop = check.real(f"impact.{key}.stop", value.get("stop"), low=0.0)
+        except check.InputError as exc:
+            raise where.error("impact", key, str(exc), named=True) from None
+        num, spacing = value.get("num", 10), value.get("spacing", "log")
+        if isinstance(num, bool) or not isinstance(num, int) or not 1 <= num <= 10**7:
+            raise where.error("impact", key, f"num = {num!r} is not valid; valid range: integer in [1, 1e7]")
+        if spacing not in ("log", "linear"):
+            raise where.error("impact", key, f"spacing = {spacing!r} is not valid; choose 'log' or 'linear'")
+        return (np.geomspace if spacing == "log" else np.linspace)(start, stop, num)
+    if not isinstance(value, list):
+        value = [value]
+    try:
+        return np.atleast_1d(check.real_array(f"impact.{key}", value, low=0.0))
+    except check.InputError as exc:
+        raise where.error("impact", key, str(exc), named=True) from None
