@@ -22,11 +22,15 @@ An impact is two solves, each ended by an event:
    after which the pair is bound (stuck) and, without damping, oscillates for ever.
 
 Each event function has one sign from the start of its solve up to its crossing: v > 0 while
-loading; while unloading v < 0 and s decreases monotonically until the turning point, and past
-s_s (a maximum of Ũ) it cannot turn back. So no crossing can hide inside a single step, however
-small the excursion into tension of a slow, sticking impact. (An event on alpha = 0 on the way out
-would not have that property: a slow impact dips below alpha = 0 by very little, and one step can
-step over the dip.) A Hertz pair (kappa = 0) has s_sep = s_contact = 0 and separates where it
+loading; while unloading v < 0 and s decreases monotonically until the turning point. Past s_s (a
+maximum of Ũ) the pair cannot turn back, so with the ``"alpha_s"`` rule no crossing can hide
+inside a step, however small the excursion into tension of a slow, sticking impact. With the
+``"pull_off"`` rule the pair can pass s_c and turn before s_s; a slow rebound can do both inside
+one step, which then ends with v > 0 and s > s_c as if the pair had stuck. So the turning point is
+always located, and if it lies below s_sep the pair did separate: the crossing is then found
+backwards from the turning point, on the approaching side of the parabola s(τ) around it. (An
+event on alpha = 0 on the way out would have the same weakness, with no such repair: a slow
+impact dips below alpha = 0 by very little.) A Hertz pair (kappa = 0) has s_sep = s_contact = 0 and separates where it
 returns to alpha = 0.
 
 Event location. Each solve stops at the end of the first step on which its event condition holds;
@@ -99,21 +103,24 @@ def _solve_phase(y0, kappa, conditions, settings: Settings):
     )
 
 
-def _locate(y_base, kappa, residual, rate, settings: Settings, iterations: int = 4):
+def _locate(y_base, kappa, residual, rate, settings: Settings, guess=None, iterations: int = 4):
     """Newton's method for the step h with residual(step(y_base, h)) = 0; returns (h, state).
 
-    ``rate(y)`` is d(residual)/dτ from the vector field. A fixed iteration count keeps the
-    function branch-free under vmap; convergence is quadratic from the linear first guess."""
+    ``rate(y)`` is d(residual)/dτ from the vector field; ``guess`` defaults to the linear one.
+    A fixed iteration count keeps the function branch-free under vmap; convergence is quadratic."""
     term, solver = diffrax.ODETerm(_vector_field), SOLVERS[settings.solver]()
     solver_state = solver.init(term, 0.0, 1.0, y_base, kappa)
 
     def step(h):
         return solver.step(term, 0.0, h, y_base, kappa, solver_state, made_jump=False)[0]
 
-    h = -residual(y_base) / rate(y_base)
+    def newton_step(y):  # guarded: a located quantity that goes unused may have a zero rate
+        r = rate(y)
+        return residual(y) / jnp.where(r == 0.0, 1.0, r)
+
+    h = -newton_step(y_base) if guess is None else guess
     for _ in range(iterations):
-        y = step(h)
-        h = h - residual(y) / rate(y)
+        h = h - newton_step(step(h))
     return h, step(h)
 
 
@@ -143,9 +150,18 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
     y_max = (y_max[0], jnp.zeros_like(y_max[1]), y_max[2])
 
     unloading = _solve_phase(y_max, kappa, (separated, turned_in_tension), settings)
-    did_separate = unloading.event_mask[0]
-    h_sep, y_sep = _locate(_final(unloading), kappa, lambda y: y[0] - s_sep, velocity, settings)
-    h_turn, y_turn = _locate(_final(unloading), kappa, velocity, force_rate, settings)
+    base = _final(unloading)
+    h_turn, y_turn = _locate(base, kappa, velocity, force_rate, settings)
+    hidden = unloading.event_mask[1] & (y_turn[0] < s_sep)  # passed s_sep and turned in one step
+    did_separate = unloading.event_mask[0] | hidden
+    # Separation, found forwards from the step end, or backwards from the turning point.
+    sep_base = jax.tree.map(partial(jnp.where, hidden), y_turn, base)
+    curvature = jnp.maximum(force_rate(y_turn), 1e-300)  # d²s/dτ² > 0 at a turning point in tension
+    back = -jnp.sqrt(2.0 * jnp.maximum(s_sep - y_turn[0], 0.0) / curvature)
+    residual = lambda y: y[0] - s_sep  # noqa: E731
+    linear = -residual(base) / jnp.where(base[1] == 0.0, -1.0, base[1])
+    h_sep, y_sep = _locate(sep_base, kappa, residual, velocity, settings, guess=jnp.where(hidden, back, linear))
+    h_sep = h_sep + jnp.where(hidden, h_turn, 0.0)
     y_end = jax.tree.map(partial(jnp.where, did_separate), y_sep, y_turn)
 
     if settings.samples > 0:

@@ -1,0 +1,24 @@
+import os
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+import dynamics  # noqa: F401  (enables float64 before any array is made)
+from dynamics.bodies import Material, Pair, Sphere, Wall
+
+settings.register_profile("default", max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("ci", max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("ci" if os.environ.get("CI") else "default")
+
+SILICA = Material(E=7.2e10, nu=0.17, rho=2200.0, name="silica")
+STEEL = Material(E=2.1e11, nu=0.29, rho=7800.0, name="steel")
+
+
+@pytest.fixture
+def silica_pair() -> Pair:
+    return Pair(Sphere(5e-6, SILICA), Sphere(5e-6, SILICA), gamma=0.03)
+
+
+@pytest.fixture
+def wall_pair() -> Pair:
+    return Pair(Sphere(5e-6, SILICA), Wall(STEEL), gamma=0.03)

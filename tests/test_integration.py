@@ -1,0 +1,176 @@
+"""Time integration (dynamics.simulate_impact[s]) against the closed form and quadrature.
+
+Every number checked here comes from the integrated state: the rebound speed is the solver's
+velocity at the separation event, and the energy loss is the kinetic energy before minus after."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from dynamics import jkr
+from dynamics.bodies import Material, Pair, Sphere, Wall
+from dynamics.impact import IntegrationError, simulate_impact, simulate_impacts
+from dynamics.validation import InputError
+
+from .conftest import SILICA, STEEL
+
+RULES = ("alpha_s", "pull_off")
+
+
+def _pairs_over_the_documented_range():
+    """Radii 10 nm to 1 cm, E 1 MPa to 1 TPa, gamma 1e-3 to 10 J/m², equal, unequal and wall."""
+    pairs = []
+    for R, E, gamma in itertools.product((1e-8, 1e-5, 1e-2), (1e6, 1e9, 1e12), (1e-3, 10.0)):
+        m = Material(E=E, nu=0.3, rho=2500.0)
+        other = Material(E=3 * E, nu=0.2, rho=8000.0)
+        pairs += [Pair(Sphere(R, m), Sphere(R, m), gamma), Pair(Sphere(R, m), Sphere(3.7 * R, other), gamma),
+                  Pair(Sphere(R, m), Wall(other), gamma)]
+    return pairs
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_accuracy_over_the_documented_range(rule):
+    """|e_n − closed form| ≤ 1e-9 and |ΔE − Ws| ≤ 1e-9·KE at the default (accurate) setting."""
+    ratios = np.array([1.001, 1.01, 1.5, 10.0, 1e2, 1e4])
+    pairs, v = [], []
+    for p in _pairs_over_the_documented_range():
+        vs = jkr.sticking_velocity(p, rule)
+        pairs += [p] * ratios.size
+        v += list(ratios * vs)
+    r = simulate_impacts(pairs, np.array(v), separation=rule)
+    assert not np.any(r.stuck)
+    assert np.max(np.abs(r.de_n)) <= 1e-9
+    assert np.max(np.abs(r.energy_loss - r.Ws) / r.kinetic_energy) <= 1e-9
+    # the closed form beside it is the pair's own (jkr_constants), not a by-product of the solve
+    assert np.allclose(r.Ws, [jkr.work_of_separation(p, rule) for p in pairs], rtol=1e-12)
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_separation_happens_at_the_rule_s_point(silica_pair, rule):
+    c = jkr.jkr_constants(silica_pair)
+    r = simulate_impact(silica_pair, 3 * c.sticking_velocity(rule), separation=rule)
+    expected = c.alpha_s if rule == "alpha_s" else c.alpha_c
+    assert r.alpha_end == pytest.approx(expected, rel=1e-10)
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_sticking_just_below_and_rebound_just_above_v_stick(silica_pair, rule):
+    vs = jkr.sticking_velocity(silica_pair, rule)
+    r = simulate_impacts(silica_pair, vs * np.array([1 - 1e-9, 1 - 1e-6, 1 + 1e-6, 1 + 1e-9]), separation=rule)
+    assert list(r.stuck) == [True, True, False, False]
+    assert r.e_n[2] == pytest.approx(np.sqrt(2e-6), rel=1e-3)
+    assert r.e_n[3] == pytest.approx(np.sqrt(2e-9), rel=1e-2)
+    assert np.all(r.e_n[:2] == 0) and np.all(r.v_rebound[:2] == 0)
+    assert np.all(np.isinf(r.contact_time[:2]))
+    # a stuck pair turns in tension above the separation point, having kept its energy
+    assert np.all(r.alpha_end[:2] > jkr.jkr_constants(silica_pair).alpha_s) if rule == "alpha_s" else True
+    assert np.all(np.abs(r.energy_drift) <= 1e-10 * r.kinetic_energy)
+
+
+def test_error_shrinks_steadily_as_tolerances_tighten(silica_pair):
+    v = jkr.sticking_velocity(silica_pair) * np.array([1.01, 2.0, 30.0])
+    errors = []
+    for tol in (1e-6, 1e-8, 1e-10, 1e-12):
+        r = simulate_impacts(silica_pair, v, rtol=tol, atol=tol)
+        errors.append(np.max(np.abs(r.de_n)))
+    assert all(later < earlier for earlier, later in zip(errors, errors[1:])), errors
+    assert errors[-1] < 1e-4 * errors[0]
+
+
+def test_contact_time_matches_quadrature(silica_pair, wall_pair):
+    for pair, rule in ((silica_pair, "alpha_s"), (wall_pair, "pull_off")):
+        v = jkr.sticking_velocity(pair, rule) * np.array([1.001, 1.3, 10.0, 1e3])
+        r = simulate_impacts(pair, v, separation=rule)
+        quad = np.array([jkr.contact_time(pair, x, rule) for x in v])
+        assert np.allclose(r.contact_time, quad, rtol=1e-9, atol=0)
+        assert np.all((r.t_max > 0) & (r.t_max < r.t_separation))
+
+
+def test_batch_gives_the_same_numbers_as_single_runs(silica_pair):
+    v = jkr.sticking_velocity(silica_pair) * np.array([0.7, 1.2, 4.0, 90.0])
+    batch = simulate_impacts(silica_pair, v)
+    for i, x in enumerate(v):
+        single = simulate_impact(silica_pair, x)
+        for name in ("e_n", "energy_loss", "contact_time", "alpha_max", "force_max", "a_max"):
+            assert getattr(single, name) == pytest.approx(getattr(batch, name)[i], rel=1e-13, abs=1e-300), name
+        # the drift is a rounding-level difference of O(1) numbers: compare it on the energy scale
+        assert single.energy_drift == pytest.approx(batch.energy_drift[i], abs=1e-13 * single.kinetic_energy)
+        assert single.stuck == batch.stuck[i] and single.steps == batch.steps[i]
+
+
+def test_many_pairs_in_one_batch(silica_pair, wall_pair):
+    pairs = [silica_pair, wall_pair, silica_pair.swapped()]
+    r = simulate_impacts(pairs, 0.2)
+    for i, p in enumerate(pairs):
+        assert r.e_n[i] == pytest.approx(float(jkr.restitution(p, 0.2)), abs=1e-10)
+
+
+def test_hertz_pair_rebounds_elastically_with_the_hertz_contact_time():
+    p = Pair(Sphere(1e-3, STEEL), Wall(STEEL), gamma=0.0)
+    r = simulate_impact(p, 0.5)
+    assert abs(r.e_n - 1.0) <= 1e-12 and not r.stuck
+    assert r.contact_time == pytest.approx(jkr.hertz_contact_time(p, 0.5), rel=1e-10)
+    assert r.alpha_end == pytest.approx(0.0, abs=1e-12 * r.alpha_max)
+
+
+def test_maximum_compression_matches_the_energy_balance(silica_pair):
+    v = jkr.sticking_velocity(silica_pair) * np.array([0.3, 3.0, 300.0])
+    r, o = simulate_impacts(silica_pair, v), jkr.impact_outcomes(silica_pair, v)
+    for name in ("alpha_max", "force_max", "a_max"):
+        assert np.allclose(getattr(r, name), o[name], rtol=1e-10), name
+
+
+def test_trajectory_covers_approach_contact_and_flight_and_keeps_energy(silica_pair):
+    c = jkr.jkr_constants(silica_pair)
+    gap = 2 * abs(c.alpha_s)
+    r = simulate_impact(silica_pair, 2 * c.v_stick, gap=gap, trajectory=True)
+    tr = r.trajectory
+    assert tr.t[0] == 0 and tr.alpha[0] == pytest.approx(-gap) and np.all(np.diff(tr.t) >= 0)
+    assert r.t_contact == pytest.approx(gap / (2 * c.v_stick))
+    before = tr.t < r.t_contact
+    assert np.all(tr.Fn[before] == 0) and np.all(tr.a[before] == 0)
+    first = np.flatnonzero(tr.a > 0)[0]
+    assert tr.Fn[first] == pytest.approx(c.F_contact, rel=1e-12)  # the jump at alpha = 0
+    contact = tr.a > 0
+    assert np.all(tr.a[contact] >= c.a_s * (1 - 1e-9))
+    assert np.all(tr.t[tr.t > r.t_separation] > r.t_separation)
+    assert np.all(tr.Fn[tr.t > r.t_separation] == 0)
+    assert np.max(np.abs(tr.energy / r.kinetic_energy - 1)) < 1e-8
+    for x in (tr.t, tr.alpha, tr.alpha_dot, tr.Fn, tr.a, tr.kinetic, tr.potential, tr.dissipated):
+        assert np.all(np.isfinite(x))
+
+
+def test_no_nan_anywhere_in_a_result(silica_pair):
+    r = simulate_impacts(silica_pair, jkr.sticking_velocity(silica_pair) * np.array([1e-3, 0.5, 1.0 + 1e-12, 2, 1e5]))
+    for name, value in r.as_dict().items():
+        if name != "separation":
+            assert not np.any(np.isnan(np.asarray(value, dtype=float))), name
+
+
+def test_solver_failure_is_raised_not_returned(silica_pair):
+    with pytest.raises(IntegrationError, match="max_steps"):
+        simulate_impact(silica_pair, 0.05, max_steps=16, rtol=1e-14, atol=1e-14)
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        (dict(v_impact=0.0), "v_impact"),
+        (dict(v_impact=-1.0), "v_impact"),
+        (dict(v_impact=float("nan")), "v_impact"),
+        (dict(v_impact=float("inf")), "v_impact"),
+        (dict(v_impact=1.0, separation="snap"), "separation"),
+        (dict(v_impact=1.0, gap=-1e-9), "gap"),
+        (dict(v_impact=1.0, rtol=0.5), "rtol"),
+        (dict(v_impact=1.0, solver="Euler"), "solver"),
+    ],
+)
+def test_bad_arguments_are_rejected_before_any_work(silica_pair, kwargs, field):
+    with pytest.raises(InputError, match=field):
+        simulate_impact(silica_pair, **kwargs)
+
+
+def test_bad_batch_velocity_is_named_by_index(silica_pair):
+    with pytest.raises(InputError, match=r"v_impact\[2\]"):
+        simulate_impacts(silica_pair, [0.1, 0.2, -0.3])
