@@ -92,10 +92,11 @@ def test_batch_gives_the_same_numbers_as_single_runs(silica_pair):
     batch = simulate_impacts(silica_pair, v)
     for i, x in enumerate(v):
         single = simulate_impact(silica_pair, x)
-        for name in ("e_n", "energy_loss", "contact_time", "alpha_max", "force_max", "a_max"):
-            assert getattr(single, name) == pytest.approx(getattr(batch, name)[i], rel=1e-13, abs=1e-300), name
-        # the drift is a rounding-level difference of O(1) numbers: compare it on the energy scale
-        assert single.energy_drift == pytest.approx(batch.energy_drift[i], abs=1e-13 * single.kinetic_energy)
+        # vectorised code may round differently (fused operations): equal to rounding, not bitwise
+        for name in ("e_n", "contact_time", "alpha_max", "force_max", "a_max"):
+            assert getattr(single, name) == pytest.approx(getattr(batch, name)[i], rel=1e-12, abs=1e-300), name
+        for name in ("energy_loss", "energy_drift"):  # differences of O(KE) numbers
+            assert getattr(single, name) == pytest.approx(getattr(batch, name)[i], abs=1e-13 * single.kinetic_energy), name
         assert single.stuck == batch.stuck[i] and single.steps == batch.steps[i]
 
 

@@ -1,0 +1,147 @@
+"""Scenes and the command line, end to end, and the rejection of every malformed scene."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dynamics import cli, jkr
+from dynamics.scene import SceneError, default_scene, default_scene_text, load_scene, parse_scene
+
+WALL_SCENE = """
+name = "steel ball on a glass wall"
+[materials.steel]
+E = 2.1e11
+nu = 0.29
+rho = 7800.0
+[materials.glass]
+E = 6.3e10
+nu = 0.22
+rho = 2500.0
+[body1]
+radius = 2e-6
+material = "steel"
+[body2]
+wall = true
+material = "glass"
+[contact]
+work_of_adhesion = 0.1
+separation = "pull_off"
+[impact]
+velocity = { start = 0.01, stop = 1.0, num = 5, spacing = "log" }
+gap = 1e-9
+[output]
+requests = ["outcomes", "verification", "trajectories"]
+"""
+
+
+def test_default_scene_matches_the_documented_default():
+    s = default_scene()
+    assert s.pair.R_eff == pytest.approx(2.5e-6) and s.pair.gamma == 0.03 and s.separation == "alpha_s"
+    ratios = s.velocities / jkr.sticking_velocity(s.pair)
+    assert ratios.min() < 1 and ratios.max() == pytest.approx(100)
+
+
+def test_cli_default_run_prints_the_table_and_writes_figures(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli.main(["--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "Verification" in text and "stuck" in text and "max |de_n|" in text
+    for name in ("results.json", "verification.txt", "force_approach.png", "restitution.png", "time_history.png", "energy.png"):
+        assert (out / name).stat().st_size > 0, name
+    data = json.loads((out / "results.json").read_text())
+    sim = data["simulation"]
+    assert max(abs(x) for x, stuck in zip(sim["de_n"], sim["stuck"]) if not stuck) < 1e-9
+    assert data["scene"]["gamma"] == 0.03 and data["scene"]["work_of_adhesion"] == 0.06
+
+
+def test_cli_scene_run_with_json(tmp_path, capsys):
+    scene = tmp_path / "wall.toml"
+    scene.write_text(WALL_SCENE)
+    out = tmp_path / "o"
+    assert cli.main(["run", str(scene), "--out", str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["scene"]["gamma"] == pytest.approx(0.05) and data["scene"]["separation"] == "pull_off"
+    sim = data["simulation"]
+    assert len(sim["e_n"]) == 5 and all(x is not None for x in sim["e_n"])
+    assert all(t is None for t, stuck in zip(sim["contact_time"], sim["stuck"]) if stuck)  # inf -> null
+    arrays = np.load(out / "trajectories.npz")
+    assert arrays["impact0_t"].size > 100 and np.all(np.isfinite(arrays["impact4_Fn"]))
+    assert not (out / "force_approach.png").exists()  # not requested, not drawn
+
+
+def test_outcomes_only_scene_integrates_nothing(tmp_path, monkeypatch):
+    import dynamics.runner as runner
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("an outcomes-only scene must not integrate")
+
+    monkeypatch.setattr(runner, "simulate_impacts", forbidden)
+    text = default_scene_text().replace('requests = ["outcomes", "verification", "figures"]', 'requests = ["outcomes"]')
+    run = runner.run_scene(parse_scene(text), tmp_path / "o")
+    assert run.result is None and "Outcomes (closed form)" in run.text()
+    assert np.allclose(run.outcomes["e_n"], jkr.restitution(run.scene.pair, run.scene.velocities))
+
+
+BASE = default_scene_text()
+
+
+@pytest.mark.parametrize(
+    "old, new, expected",
+    [
+        ("radius = 5e-6   # [m]", "radius = 0.0", r"line 11: body1\.radius = 0"),
+        ("radius = 5e-6   # [m]", "radius = -1e-6", r"body1\.radius = -1e-06 is out of range; valid range: > 0"),
+        ("E = 7.2e10", "E = -7.2e10", r"line 6: materials\.silica\.E"),
+        ("E = 7.2e10", "E = inf", r"materials\.silica\.E = inf is not finite"),
+        ("nu = 0.17", "nu = 0.6", r"materials\.silica\.nu = 0\.6 is out of range; valid range: \(-1, 0\.5\]"),
+        ("rho = 2200.0", "rho = 0.0", r"materials\.silica\.rho"),
+        ("gamma = 0.03", "gamma = -0.03", r"contact\.gamma = -0\.03 is out of range; valid range: ≥ 0"),
+        ("gamma = 0.03", "gamma = nan", r"contact\.gamma = nan is not finite"),
+        ("v_over_v_stick = [0.5,", "v_over_v_stick = [-0.5,", r"impact\.v_over_v_stick\[0\] = -0\.5"),
+        ('separation = "alpha_s"', 'separation = "jkr"', r"contact\.separation: 'jkr' is not valid"),
+        ("gap = 0.0 ", "gap = -1e-9 ", r"impact\.gap"),
+        ('method = "Dopri8"', 'method = "Euler"', r"solver\.method"),
+        ("rtol = 1e-12", "rtol = 2.0", r"solver\.rtol"),
+        ('requests = ["outcomes", "verification", "figures"]', 'requests = ["movie"]', r"output\.requests"),
+        ('material = "silica"\n\n[body2]', 'material = "glass"\n\n[body2]', r"body1\.material: 'glass' is not a material"),
+        ("[body2]\nradius = 5e-6", "[body2]\nwall = true\nradius = 5e-6", r"line 16: body2\.radius: a wall is flat"),
+        ("[body1]\nradius = 5e-6   # [m]", "[body1]\nwall = 1", r"body1\.wall: 1 is not true or false"),
+        ("[impact]", "[impact]\nspeed = 3", r"impact\.speed: unknown key"),
+        ("gamma = 0.03", "gamma = 0.03\nwork_of_adhesion = 0.06", r"contact: give exactly one of gamma"),
+        ("name =", "name = = ", r"not valid TOML.*line 3"),
+    ],
+)
+def test_every_bad_scene_is_rejected_naming_key_and_line(tmp_path, old, new, expected):
+    assert old in BASE
+    path = tmp_path / "bad.toml"
+    path.write_text(BASE.replace(old, new, 1))
+    with pytest.raises(SceneError, match=expected):
+        load_scene(path)
+
+
+def test_two_walls_are_rejected():
+    text = BASE.replace("[body1]\nradius = 5e-6   # [m]", "[body1]\nwall = true").replace("[body2]\nradius = 5e-6", "[body2]\nwall = true")
+    with pytest.raises(SceneError, match="both bodies are walls"):
+        parse_scene(text)
+
+
+def test_a_bad_scene_writes_nothing(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text(BASE.replace("gamma = 0.03", "gamma = -1"))
+    out = tmp_path / "out"
+    assert cli.main(["run", str(path), "--out", str(out)]) == 2
+    assert "contact.gamma" in capsys.readouterr().err
+    assert not out.exists() and list(tmp_path.iterdir()) == [path]
+
+
+def test_missing_scene_file_is_an_error(tmp_path):
+    with pytest.raises(SceneError, match="cannot read"):
+        load_scene(tmp_path / "nope.toml")
+
+
+def test_show_default_prints_a_loadable_scene(tmp_path, capsys):
+    assert cli.main(["show-default"]) == 0
+    path = Path(tmp_path / "copy.toml")
+    path.write_text(capsys.readouterr().out)
+    assert load_scene(path).name == default_scene().name
