@@ -1,6 +1,8 @@
 """The closed form (dynamics.jkr), checked against the force law by independent means: numerical
 derivatives, quadrature of the printed integrals, and the printed constants where they hold."""
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy import integrate
@@ -89,9 +91,12 @@ def test_contact_radius_from_force_inverts_the_force_on_the_stable_branch(silica
 def test_pressure_integrates_to_the_force(silica_pair):
     p, c = silica_pair, jkr.jkr_constants(silica_pair)
     for a in (c.a_s, c.a_c, c.a0, 5 * c.a0):
-        # r = a·sin(θ) removes the edge singularity of the adhesive term
+        # r = a·sin(θ) removes the edge singularity of the adhesive term; the factor that cancels
+        # it is rounded near the edge, which quad reports (harmlessly at this tolerance)
         f = lambda th: 2 * np.pi * a * np.sin(th) * jkr.pressure(p, a, a * np.sin(th)) * a * np.cos(th)  # noqa: E731
-        total, _ = integrate.quad(f, 0.0, np.pi / 2 * (1 - 1e-12), epsabs=0, epsrel=1e-9, limit=200)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", integrate.IntegrationWarning)
+            total, _ = integrate.quad(f, 0.0, np.pi / 2 * (1 - 1e-12), epsabs=0, epsrel=1e-10, limit=200)
         assert total == pytest.approx(float(jkr.force(p, a)), rel=1e-8, abs=1e-9 * c.Fc)
 
 
