@@ -71,8 +71,9 @@ class ImpactResult:
     before minus after; the whole impact energy for a stuck pair), ``stuck``, the event times
     ``t_contact``, ``t_max``, ``t_separation`` and ``contact_time`` [s] (inf when stuck),
     ``alpha_max`` [m], ``force_max`` [N], ``a_max`` [m] at maximum compression, ``alpha_end`` [m]
-    (separation or turning point in tension), ``energy_drift`` [J] (first integral at the end of
-    contact minus at its start) and ``steps``. Closed form beside them: ``Ws``, ``e_n_closed``,
+    (separation or turning point in tension), ``energy_drift`` [J] (the energy of the integrated
+    state along the branch, kinetic plus stored, minus its value at contact: the larger deviation of
+    the two event states, maximum compression and the end) and ``steps``. Closed form beside them: ``Ws``, ``e_n_closed``,
     and the differences ``de_n = e_n − e_n_closed`` and ``dW = energy_loss − Ws`` (for rebounds).
     """
 
@@ -275,8 +276,11 @@ def _assemble(sol, sc, m, v, gap, separation, settings) -> ImpactResult:
     e_n = v_rebound / v
     t_contact = gap / v
     contact_time = np.where(separated, sol["t_end"] * sc.T, np.inf)
-    u_contact = branch.potential(branch.point("contact", k), k)
-    drift = sc.energy * ((0.5 * sol["v_end"] ** 2 + branch.potential(sol["s_end"], k)) - (0.5 * v0**2 + u_contact))
+    # First integral ½v² + Ũ(s) at both event states (v = 0 at maximum compression) minus its
+    # value at contact; the larger deviation is reported.
+    start = 0.5 * v0**2 + branch.potential(branch.point("contact", k), k)
+    drifts = (branch.potential(sol["s_max"], k) - start, 0.5 * sol["v_end"] ** 2 + branch.potential(sol["s_end"], k) - start)
+    drift = sc.energy * np.where(np.abs(drifts[0]) > np.abs(drifts[1]), *drifts)
     result = ImpactResult(
         v_impact=v,
         separation=separation,

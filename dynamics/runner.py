@@ -79,7 +79,12 @@ def run_scene(scene: Scene, out_dir: str | Path | None = None, *, progress: bool
     if any(scene.wants(r) for r in ("verification", "trajectories", "figures")):
         run.result = simulate_impacts(pair, v, trajectory=scene.wants("trajectories"), progress=progress, **options)
     if scene.wants("verification"):
-        run.contact_time_quadrature = np.array([jkr.contact_time(pair, x, rule) for x in v])
+        speeds = v
+        if progress and v.size > 1024:
+            from tqdm import tqdm
+
+            speeds = tqdm(v, desc="contact-time quadrature", unit="impact")
+        run.contact_time_quadrature = np.array([jkr.contact_time(pair, x, rule) for x in speeds])
     if scene.wants("figures"):
         picks = representative_impacts(run.result, run.v_stick)
         if run.result.trajectory is not None:
