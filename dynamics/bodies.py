@@ -111,11 +111,15 @@ class Pair:
     the JKR pull-off force is ``Fc = 3·pi·gamma·R*`` (eq. 8.106). The work of adhesion (the energy
     to separate unit area, used by LAMMPS and many DEM codes) is ``w = 2·gamma``; build a pair from
     it with :meth:`Pair.from_work_of_adhesion`. ``gamma = 0`` is plain Hertz contact.
+
+    ``s0`` [m] is the equilibrium separation of the surfaces, used only for the DMT/JKR transition
+    parameter (:mod:`dynamics.regime`); the default is Israelachvili's 1.65e-10 m.
     """
 
     body1: Body
     body2: Body
     gamma: float
+    s0: float = 1.65e-10
 
     def __post_init__(self) -> None:
         for name in ("body1", "body2"):
@@ -124,11 +128,12 @@ class Pair:
         if isinstance(self.body1, Wall) and isinstance(self.body2, Wall):
             raise check.InputError("pair.body1 and pair.body2 are both walls; at least one must be a Sphere")
         object.__setattr__(self, "gamma", check.real("pair.gamma", self.gamma, low=0.0, low_open=False))
+        object.__setattr__(self, "s0", check.real("pair.s0", self.s0, low=0.0))
 
     @classmethod
-    def from_work_of_adhesion(cls, body1: Body, body2: Body, w: float) -> "Pair":
+    def from_work_of_adhesion(cls, body1: Body, body2: Body, w: float, **kwargs) -> "Pair":
         """Pair from the work of adhesion ``w = 2·gamma`` [J/m^2]."""
-        return cls(body1, body2, check.real("work_of_adhesion", w, low=0.0, low_open=False) / 2.0)
+        return cls(body1, body2, check.real("work_of_adhesion", w, low=0.0, low_open=False) / 2.0, **kwargs)
 
     @property
     def R_eff(self) -> float:
@@ -156,4 +161,4 @@ class Pair:
         return 2.0 * self.gamma
 
     def swapped(self) -> "Pair":
-        return Pair(self.body2, self.body1, self.gamma)
+        return Pair(self.body2, self.body1, self.gamma, self.s0)

@@ -20,6 +20,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
 
@@ -27,7 +28,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import branch, jkr
+from . import branch, jkr, regime
 from . import validation as check
 from .bodies import Pair
 from .integrator import SOLVERS, Settings, contact_batch
@@ -75,6 +76,7 @@ class ImpactResult:
     state along the branch, kinetic plus stored, minus its value at contact: the larger deviation of
     the two event states, maximum compression and the end) and ``steps``. Closed form beside them: ``Ws``, ``e_n_closed``,
     and the differences ``de_n = e_n − e_n_closed`` and ``dW = energy_loss − Ws`` (for rebounds).
+    ``zeta`` and ``regime`` say whether JKR contact applies (:mod:`dynamics.regime`).
     """
 
     v_impact: np.ndarray
@@ -99,6 +101,10 @@ class ImpactResult:
     e_n_closed: np.ndarray
     de_n: np.ndarray
     dW: np.ndarray
+    #: DMT–JKR transition parameter (8.112) of each pair and its regime ("JKR", "transition",
+    #: "DMT", "Hertz"); the JKR model integrated here does not hold in the DMT regime.
+    zeta: np.ndarray
+    regime: np.ndarray
     trajectory: Trajectory | tuple[Trajectory, ...] | None = None
     #: Wall-clock seconds of the whole call: ``compile`` (0 when already compiled) and ``run``.
     timing: dict | None = None
@@ -195,7 +201,16 @@ def simulate_impacts(
             f"the solver failed for {bad.size} of {v.size} impacts (first: index {bad[0]}, v_impact = {v[bad[0]]:.6g} m/s, "
             f"{pair_list[bad[0]]}); raise max_steps (now {max_steps}) or loosen rtol/atol"
         )
-    return replace(_assemble(sol, sc, m, v, gap, separation, settings), timing=timing)
+    per_pair = {id(p): (regime.transition_parameter(p), regime.regime(p)) for p in pair_list}  # once per distinct pair
+    zeta = np.array([per_pair[id(p)][0] for p in pair_list])
+    regimes = np.array([per_pair[id(p)][1] for p in pair_list])
+    if np.any(regimes == "DMT"):
+        i = int(np.flatnonzero(regimes == "DMT")[0])
+        warnings.warn(f"{np.sum(regimes == 'DMT')} of {len(pair_list)} pairs are in the DMT regime (first: index {i}, "
+                      f"zeta = {zeta[i]:.3g}), where the JKR model integrated here does not hold", regime.DMTRegimeWarning,
+                      stacklevel=2)
+    result = _assemble(sol, sc, m, v, gap, separation, settings)
+    return replace(result, zeta=zeta, regime=regimes, timing=timing)
 
 
 def _broadcast_inputs(pairs, v_impact) -> tuple[list[Pair], np.ndarray]:
@@ -304,6 +319,8 @@ def _assemble(sol, sc, m, v, gap, separation, settings) -> ImpactResult:
         e_n_closed=e_n_closed,
         de_n=e_n - e_n_closed,
         dW=np.where(separated, energy_loss - Ws, 0.0),
+        zeta=np.zeros_like(v),
+        regime=np.full(v.shape, ""),
     )
     if settings.samples:
         result = replace(result, trajectory=tuple(_trajectory(result[i], sol, sc, m, i, gap, settings.samples)

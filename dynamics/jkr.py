@@ -107,6 +107,22 @@ def pressure(pair: Pair, a, r):
     return (3.0 * F_hat * root - (F_hat - force(pair, a)) / root) / (2.0 * np.pi * a**2)
 
 
+def surface_displacement(pair: Pair, a, r, body: int):
+    """Normal surface displacement of body 1 or 2 at radius r ≤ a inside a contact of radius a [m]:
+    the Hertz term 3(1−nu²)F̂n(2a²−r²)/(8E·a³) (8.99) plus the uniform flat-punch term
+    −(1−nu²)(F̂n−Fn)/(2E·a) of the adhesive tension (8.100; its sign was lost in extraction).
+    The two bodies' displacements and the gap r²/(2R*) add up to the approach alpha(a) at every
+    r (8.101), which is (8.102)."""
+    material = (pair.body1, pair.body2)[check.choice("body", body, (1, 2)) - 1].material
+    a = np.asarray(a, dtype=np.float64)
+    r = np.asarray(r, dtype=np.float64)
+    if np.any((r < 0) | (r > a)):
+        raise check.InputError("r must lie inside the contact, 0 ≤ r ≤ a")
+    F_hat = hertz_equivalent_force(pair, a)
+    c = material.plane_strain_compliance
+    return c * (3.0 * F_hat * (2.0 * a**2 - r**2) / (8.0 * a**3) - (F_hat - force(pair, a)) / (2.0 * a))
+
+
 def potential_energy(pair: Pair, a):
     """U(a) = ∫ from alpha=0 to alpha(a) of Fn dalpha [J]: the energy stored on the branch,
     relative to the instant of contact formation (so that Ws = U(a_s) for the seed's rule)."""
