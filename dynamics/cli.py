@@ -4,6 +4,7 @@
                                     and write figures to ./jkr-impact-output
 ``jkr-impact run SCENE.toml``       run a scene file (``--out DIR``, ``--json``)
 ``jkr-impact show-default``         print the default scene, a template for your own
+``jkr-impact figures [SCENE.toml]``  the seed's figures (8.20–8.22, peeling, pressure) of a pair
 """
 
 from __future__ import annotations
@@ -36,6 +37,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
     run.add_argument("--json", action="store_true", help="print machine-readable results instead of tables")
     sub.add_parser("show-default", help="print the built-in default scene")
+    fig = sub.add_parser("figures", help="draw the seed's figures for a scene's pair (no time integration)")
+    fig.add_argument("scene", nargs="?", help="scene file (default: the built-in scene)")
+    fig.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
+    fig.add_argument("--hamaker", default="SiO2:silica:vacuum",
+                     help="Table 8.2 entry MATERIAL:AGAINST:MEDIUM for Fig. 8.20 (default: SiO2:silica:vacuum)")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder of the default run (default: {DEFAULT_OUT})")
     p.add_argument("--json", action="store_true", help="print machine-readable results instead of tables")
     return p
@@ -44,15 +50,26 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     from .scene import SceneError, default_scene, default_scene_text, load_scene
+    from .validation import InputError
 
     if args.command == "show-default":
         print(default_scene_text(), end="")
         return 0
     try:
-        scene = load_scene(args.scene) if args.command == "run" else default_scene()
-    except SceneError as exc:
+        scene = load_scene(args.scene) if getattr(args, "scene", None) else default_scene()
+        if args.command == "figures":
+            from . import hamaker
+
+            A = hamaker.hamaker(*args.hamaker.split(":"))
+    except (SceneError, InputError, TypeError) as exc:
         print(f"jkr-impact: error: {exc}", file=sys.stderr)
         return 2
+    if args.command == "figures":
+        from .figures import seed_figures
+
+        for path in seed_figures(scene.pair, A, scene.separation, Path(args.out)):
+            print(path)
+        return 0
     _enable_compilation_cache()
     from .runner import run_scene
 

@@ -110,3 +110,108 @@ def _save(fig, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+def interaction_energy(pair: Pair, A: float, path: Path) -> None:
+    """Van der Waals energy against separation (Fig. 8.20's shape): Hamaker's law (8.92) down to
+    its cut-off, and the Lennard-Jones form whose repulsion gives the minimum near s0."""
+    from . import hamaker
+
+    plt = _pyplot()
+    s0 = pair.s0
+    s = np.linspace(0.52 * s0, 8 * s0, 800)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    unit = A * pair.R_eff / (6.0 * s0)
+    above = s >= hamaker.CUTOFF
+    ax.plot(s[above] / s0, hamaker.interaction_energy(A, pair.R_eff, s[above]) / unit, label="Hamaker, −A R*/(6s) (8.92)")
+    ax.plot(s / s0, hamaker.lennard_jones_sphere_energy(A, pair.R_eff, s, s0) / unit, label="with Lennard-Jones repulsion")
+    ax.axvline(hamaker.CUTOFF / s0, color="0.5", ls=":", label="cut-off 1.65e-10 m")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set(xlabel=r"separation $s/s_0$", ylabel=r"$W\,/\,(A R^*/6 s_0)$", ylim=(-1.6, 1.5),
+           title=f"Interaction energy, A = {A:.3g} J, R* = {pair.R_eff:.3g} m")
+    ax.legend()
+    _save(fig, path)
+
+
+def peeling(pair: Pair, path: Path) -> None:
+    """Contact radius against tangential force (Savkoor & Briggs, 8.129) at several normal loads,
+    each curve ending at the critical force (8.130) with the smallest radius (8.131)."""
+    from . import oblique
+
+    plt = _pyplot()
+    c = jkr.jkr_constants(pair)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    for load in (-0.5, 0.0, 1.0, 3.0):
+        Fn = load * c.Fc
+        Ft_crit = oblique.critical_tangential_force(pair, Fn)
+        Ft = np.linspace(0.0, Ft_crit, 300)
+        a = [oblique.savkoor_briggs(pair, Fn, f).contact_radius for f in Ft[:-1]] + [oblique.smallest_contact_radius(pair, Fn)]
+        line, = ax.plot(Ft / c.Fc, np.array(a) / c.a0, label=f"Fn = {load:g} Fc")
+        ax.plot(Ft_crit / c.Fc, a[-1] / c.a0, "o", color=line.get_color())
+    ax.set(xlabel=r"tangential force $F_t/F_c$", ylabel=r"contact radius $a/a_0$",
+           title="Peeling under a tangential force (8.129–8.131)")
+    ax.legend()
+    _save(fig, path)
+
+
+def pressure_distribution(pair: Pair, path: Path) -> None:
+    """Contact pressure p(r) (8.98) at several contact radii: Hertzian in the middle, tensile and
+    singular at the edge."""
+    plt = _pyplot()
+    c = jkr.jkr_constants(pair)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    p_unit = c.Fc / (np.pi * c.a0**2)
+    rho = np.linspace(0.0, 0.995, 400)
+    top = 0.0
+    for a in (c.a_s, c.a_c, c.a0, 1.25 * c.a0):
+        Fn = float(jkr.force(pair, a))
+        p = jkr.pressure(pair, a, rho * a) / p_unit
+        top = max(top, float(p[0]))
+        ax.plot(rho, p, label=f"a = {a / c.a0:.3g} a0, Fn = {Fn / c.Fc:+.3f} Fc")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set(xlabel="r/a", ylabel=r"$p\,/\,(F_c/\pi a_0^2)$", ylim=(-1.5 * top, 1.15 * top), title="JKR contact pressure (8.98)")
+    ax.legend(fontsize=8)
+    _save(fig, path)
+
+
+def seed_figures(pair: Pair, A: float, separation: str, out: Path) -> list[Path]:
+    """The seed's figures for ``pair`` without time integration: 8.20 (with Hamaker constant A),
+    8.21 and 8.22 from the closed form, the peeling curve and the pressure distribution."""
+    out.mkdir(parents=True, exist_ok=True)
+    c = jkr.jkr_constants(pair)
+    drawn = {
+        "interaction_energy.png": lambda p: interaction_energy(pair, A, p),
+        "branch.png": lambda p: _branch_only(pair, c, p),
+        "restitution_closed_form.png": lambda p: _restitution_only(pair, separation, p),
+        "peeling.png": lambda p: peeling(pair, p),
+        "pressure.png": lambda p: pressure_distribution(pair, p),
+    }
+    paths = []
+    for name, draw in drawn.items():
+        draw(out / name)
+        paths.append(out / name)
+    return paths
+
+
+def _branch_only(pair: Pair, c, path: Path) -> None:
+    plt = _pyplot()
+    a = np.linspace(c.a_s, 1.6 * c.a0, 500)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    ax.plot(jkr.approach(pair, a) / -c.alpha_s, jkr.force(pair, a) / c.Fc, lw=2)
+    for name, x, y in (("A", 0.0, c.F_contact), ("S", c.alpha_s, c.F_s), ("C", c.alpha_c, -c.Fc)):
+        ax.plot(x / -c.alpha_s, y / c.Fc, "ko", ms=4)
+        ax.annotate(name, (x / -c.alpha_s, y / c.Fc), textcoords="offset points", xytext=(6, -10))
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.axvline(0.0, color="k", lw=0.5)
+    ax.set(xlabel=r"$\alpha/|\alpha_s|$", ylabel=r"$F_n/F_c$", title="Force–approach on the JKR branch (Fig. 8.21)")
+    _save(fig, path)
+
+
+def _restitution_only(pair: Pair, separation: str, path: Path) -> None:
+    plt = _pyplot()
+    vs = jkr.sticking_velocity(pair, separation)
+    ratio = np.linspace(1e-3, 1.0, 400)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    ax.plot(ratio, jkr.restitution(pair, vs / ratio, separation))
+    ax.set(xlabel=r"$v_s/v_{ni}$", ylabel=r"$e_n$", title="Coefficient of restitution (8.122, Fig. 8.22)")
+    _save(fig, path)

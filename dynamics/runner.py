@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import figures, jkr, report
+from . import figures, jkr, regime, report
 from .impact import ImpactResult, simulate_impacts
 from .scene import Scene
 
@@ -44,6 +44,9 @@ class SceneRun:
     def text(self) -> str:
         s = self.scene
         parts = [f"jkr-impact: {s.name} ({s.source}), separation rule {s.separation!r}", report.constants_table(s.pair, self.constants, s.separation)]
+        warning = report.regime_warning(s.pair)
+        if warning:
+            parts.append(warning)
         if self.result is not None and s.wants("verification"):
             parts += ["", "Verification: time integration against the closed form (8.119, 8.122) and quadrature",
                       report.verification_table(self.result, self.v_stick, self.contact_time_quadrature),
@@ -60,7 +63,9 @@ class SceneRun:
             "scene": {"name": s.name, "source": s.source, "separation": s.separation, "gamma": s.pair.gamma,
                       "work_of_adhesion": s.pair.work_of_adhesion, "R_eff": s.pair.R_eff, "E_eff": s.pair.E_eff,
                       "m_eff": s.pair.m_eff, "solver": s.solver, "rtol": s.rtol, "atol": s.atol, "requests": list(s.requests)},
-            "constants": self.constants.as_dict(),
+            "constants": self.constants.as_dict() | {
+                "zeta": regime.transition_parameter(s.pair), "tabor_mu": regime.tabor_parameter(s.pair),
+                "regime": regime.regime(s.pair), "s0": s.pair.s0, "Fc_dmt": regime.dmt_pull_off_force(s.pair)},
             "outcomes": {k: np.asarray(v).tolist() for k, v in self.outcomes.items()},
         }
         if self.result is not None:

@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import jkr
+from . import hamaker, jkr
+from . import materials as library
 from . import validation as check
 from .bodies import Material, Pair, Sphere, Wall
 from .integrator import SOLVERS
@@ -26,7 +27,7 @@ _TOP_KEYS = {"name", "materials", "body1", "body2", "contact", "impact", "solver
 _KEYS = {
     "body1": {"radius", "material", "mass", "wall"},
     "body2": {"radius", "material", "mass", "wall"},
-    "contact": {"gamma", "work_of_adhesion", "separation"},
+    "contact": {"gamma", "work_of_adhesion", "hamaker", "hamaker_constant", "equilibrium_separation", "separation"},
     "impact": {"velocity", "v_over_v_stick", "gap"},
     "solver": {"method", "rtol", "atol", "max_steps"},
     "output": {"requests"},
@@ -137,7 +138,8 @@ def _build(data: dict, where: _Locator, source: str) -> Scene:
     separation = contact.get("separation", "alpha_s")
     if separation not in jkr.SEPARATION_RULES:
         raise where.error("contact", "separation", f"{separation!r} is not valid; choose one of {', '.join(map(repr, jkr.SEPARATION_RULES))}")
-    pair = Pair(body1, body2, _gamma(contact, where))
+    s0 = where.real("contact", "equilibrium_separation", contact.get("equilibrium_separation", hamaker.CUTOFF), low=0.0)
+    pair = Pair(body1, body2, _gamma(contact, s0, where), s0=s0)
     velocities = _velocities(data.get("impact", {}), pair, separation, where)
     impact = data.get("impact", {})
     solver = data.get("solver", {})
@@ -199,9 +201,12 @@ def _body(table: dict | None, name: str, materials: dict[str, Material], where: 
     if table is None:
         raise where.error(name, None, f"missing table [{name}]")
     material = table.get("material")
-    if material not in materials:
-        known = ", ".join(sorted(materials)) or "none defined"
-        raise where.error(name, "material", f"{material!r} is not a material of this scene (known: {known})")
+    if material not in materials:  # not defined in the scene: the material library
+        if not isinstance(material, str) or material.strip().lower().replace(" ", "_").replace("-", "_") not in library.names():
+            known = ", ".join(sorted(materials)) or "none"
+            raise where.error(name, "material", f"{material!r} is neither a material of this scene (defined: {known}) "
+                              f"nor in the material library ({', '.join(library.names())})")
+        materials = {**materials, material: library.material(material)}
     wall = table.get("wall", False)
     if not isinstance(wall, bool):
         raise where.error(name, "wall", f"{wall!r} is not true or false")
@@ -220,12 +225,32 @@ def _body(table: dict | None, name: str, materials: dict[str, Material], where: 
     )
 
 
-def _gamma(contact: dict, where: _Locator) -> float:
-    if ("gamma" in contact) == ("work_of_adhesion" in contact):
-        raise where.error("contact", None, "give exactly one of gamma (Fc = 3·pi·gamma·R*) and work_of_adhesion (w = 2·gamma)")
-    if "gamma" in contact:
-        return where.real("contact", "gamma", contact["gamma"], low=0.0, low_open=False)
-    return where.real("contact", "work_of_adhesion", contact["work_of_adhesion"], low=0.0, low_open=False) / 2.0
+_GAMMA_SOURCES = ("gamma", "work_of_adhesion", "hamaker", "hamaker_constant")
+
+
+def _gamma(contact: dict, s0: float, where: _Locator) -> float:
+    """gamma from exactly one of: gamma, work_of_adhesion (w = 2·gamma), a Hamaker constant, or a
+    Table 8.2 entry {material, against, medium}; the last two through (8.113) at s0."""
+    given = [key for key in _GAMMA_SOURCES if key in contact]
+    if len(given) != 1:
+        raise where.error("contact", None, "give exactly one of gamma (Fc = 3·pi·gamma·R*), work_of_adhesion (w = 2·gamma), "
+                          "hamaker_constant [J] or hamaker = {material, against, medium} (Table 8.2)")
+    key = given[0]
+    if key == "gamma":
+        return where.real("contact", key, contact[key], low=0.0, low_open=False)
+    if key == "work_of_adhesion":
+        return where.real("contact", key, contact[key], low=0.0, low_open=False) / 2.0
+    if key == "hamaker_constant":
+        return hamaker.surface_energy(where.real("contact", key, contact[key], low=0.0), s0)
+    entry = contact[key]
+    if not isinstance(entry, dict) or "material" not in entry:
+        raise where.error("contact", key, "must be a table {material = ..., against = ..., medium = ...}")
+    _reject_unknown(entry, {"material", "against", "medium"}, "contact.hamaker", where)
+    try:
+        A = hamaker.hamaker(entry["material"], entry.get("against", "silica"), entry.get("medium", "vacuum"))
+    except check.InputError as exc:
+        raise where.error("contact", key, str(exc)) from None
+    return hamaker.surface_energy(A, s0)
 
 
 def _velocities(impact: dict, pair: Pair, separation: str, where: _Locator) -> np.ndarray:
