@@ -27,6 +27,7 @@ from .jkr import (  # noqa: E402
     work_of_separation,
 )
 from .scene import Scene, SceneError, load_scene, parse_scene  # noqa: E402
+from . import hamaker, materials, oblique, regime  # noqa: E402
 from .validation import InputError  # noqa: E402
 
 __all__ = [
