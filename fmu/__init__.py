@@ -1,5 +1,11 @@
-"""Co-simulation FMU of the jkr-impact model (FMI 2.0/3.0), built from C sources in this package.
+"""Co-simulation FMU of the jkr-impact model, built from the C sources in ``fmu/src``.
 
-Not built yet: see the project's FMU issue. The physics it will share with :mod:`dynamics` is
-documented in docs/physics.md.
+``build_fmu(path)`` (or ``jkr-impact fmu build -o PATH``) compiles ``JKRImpact.fmu``, FMI 2.0
+Co-Simulation, with the machine's C compiler and the FMI headers shipped by fmpy. The C core
+(``src/jkr_model.c``) has the physics and numerics of :mod:`dynamics`; ``src/fmi2_cs.c`` is FMI
+plumbing only. Variables and conventions: docs/fmu.md.
 """
+
+from .build import BuildError, build_fmu
+
+__all__ = ["build_fmu", "BuildError"]

@@ -1,0 +1,355 @@
+/* The jkr-impact model core; see jkr_model.h. Equation numbers are the seed's (docs/physics.md). */
+#include "jkr_model.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define PI 3.14159265358979323846
+#define MAX_STEPS 50000000UL
+#define MAX_EVENTS_PER_CALL 100000
+
+/* --- the branch in s = sqrt(a/A) (dynamics/branch.py) --------------------------------------- */
+
+static double branch_force(double s, double k) { double s3 = s * s * s; return s3 * (4.0 / 3.0 * s3 - 4.0 * k); } /* 8.97 */
+static double branch_approach(double s, double k) { return s * (s * s * s - 2.0 * k); }                            /* 8.102 */
+static double branch_slope(double s, double k) { return 4.0 * s * s * s - 2.0 * k; }
+static double branch_potential(double s, double k) { double s3 = s * s * s; return s3 * s * (8.0 / 15.0 * s3 * s3 - 8.0 / 3.0 * k * s3 + 2.0 * k * k); }
+
+/* --- parameters ------------------------------------------------------------------------------ */
+
+void jkr_default_parameters(JKRParameters *p) {
+    p->R1 = p->R2 = 5e-6;
+    p->E1 = p->E2 = 7.2e10;
+    p->nu1 = p->nu2 = 0.17;
+    p->rho1 = p->rho2 = 2200.0;
+    p->wall = 0;
+    p->gamma = 0.03;
+    p->separation = JKR_SEPARATION_ALPHA_S;
+    p->v0 = 0.05257907; /* 2 v_s of this pair */
+    p->gap0 = 1e-9;
+    p->rtol = 1e-12;
+    p->equilibrium_start = 0;
+}
+
+static int bad(char *msg, size_t n, const char *name, double value, const char *range) {
+    snprintf(msg, n, "%s = %g is not valid: %s", name, value, range);
+    return JKR_ERROR;
+}
+
+int jkr_check_parameters(const JKRParameters *p, char *msg, size_t n) {
+    struct { const char *name; double value; int optional; } positive[] = {
+        {"R1", p->R1, 0}, {"R2", p->R2, p->wall}, {"E1", p->E1, 0}, {"E2", p->E2, 0}, {"rho1", p->rho1, 0}, {"rho2", p->rho2, p->wall}};
+    for (size_t i = 0; i < sizeof positive / sizeof positive[0]; i++) {
+        if (positive[i].optional) continue;
+        if (!isfinite(positive[i].value) || positive[i].value <= 0.0) return bad(msg, n, positive[i].name, positive[i].value, "must be finite and > 0");
+    }
+    if (!isfinite(p->nu1) || p->nu1 <= -1.0 || p->nu1 > 0.5) return bad(msg, n, "nu1", p->nu1, "must lie in (-1, 0.5]");
+    if (!isfinite(p->nu2) || p->nu2 <= -1.0 || p->nu2 > 0.5) return bad(msg, n, "nu2", p->nu2, "must lie in (-1, 0.5]");
+    if (!isfinite(p->gamma) || p->gamma < 0.0) return bad(msg, n, "gamma", p->gamma, "must be finite and >= 0");
+    if (!isfinite(p->v0) || p->v0 < 0.0) return bad(msg, n, "v0", p->v0, "must be finite and >= 0");
+    if (!isfinite(p->gap0) || p->gap0 < 0.0) return bad(msg, n, "gap0", p->gap0, "must be finite and >= 0");
+    if (!isfinite(p->rtol) || p->rtol < 1e-14 || p->rtol > 1e-3) return bad(msg, n, "rtol", p->rtol, "must lie in [1e-14, 1e-3]");
+    if (p->separation != JKR_SEPARATION_ALPHA_S && p->separation != JKR_SEPARATION_PULL_OFF)
+        return bad(msg, n, "separation", p->separation, "must be 0 (alpha_s) or 1 (pull_off)");
+    return JKR_OK;
+}
+
+int jkr_check_input(double F_ext, char *msg, size_t n) {
+    return isfinite(F_ext) ? JKR_OK : bad(msg, n, "F_ext", F_ext, "must be finite");
+}
+
+/* --- initialisation -------------------------------------------------------------------------- */
+
+static double cube_root(double x) { return cbrt(x); }
+
+/* s on the stable load-controlled branch (s >= s_pull_off) where F~(s) = f, by bisection. */
+static double equilibrium_s(double f, double k) {
+    double lo = cube_root(1.5 * k), hi = lo > 1.0 ? 2.0 * lo : 1.0;
+    while (branch_force(hi, k) < f) hi *= 2.0;
+    for (int i = 0; i < 200 && hi - lo > 1e-16 * hi; i++) {
+        double mid = 0.5 * (lo + hi);
+        if (branch_force(mid, k) < f) lo = mid; else hi = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+static void start_contact(JKRModel *m, double s, double alpha_dot) {
+    JKRState *st = &m->st;
+    st->in_contact = 1;
+    st->s = s;
+    st->v = alpha_dot / m->sc.V;
+    st->tt = st->t / m->sc.T;
+    st->stuck = 0;
+    st->v_contact = alpha_dot;
+}
+
+int jkr_initialize(JKRModel *m, double t0, char *msg, size_t n) {
+    const JKRParameters *p = &m->p;
+    JKRScales *sc = &m->sc;
+    JKRState *st = &m->st;
+    if (jkr_check_parameters(p, msg, n) != JKR_OK || jkr_check_input(st->F_ext, msg, n) != JKR_OK) return JKR_ERROR;
+    double m1 = p->rho1 * 4.0 / 3.0 * PI * p->R1 * p->R1 * p->R1;
+    double inv_m2 = p->wall ? 0.0 : 1.0 / (p->rho2 * 4.0 / 3.0 * PI * p->R2 * p->R2 * p->R2);
+    sc->R = 1.0 / (1.0 / p->R1 + (p->wall ? 0.0 : 1.0 / p->R2));
+    sc->E = 1.0 / ((1.0 - p->nu1 * p->nu1) / p->E1 + (1.0 - p->nu2 * p->nu2) / p->E2);
+    sc->m = 1.0 / (1.0 / m1 + inv_m2);
+    /* contact-radius scale: the larger of the JKR scale and the Hertz scale of the impact */
+    double a_jkr = cube_root(PI * p->gamma * sc->R * sc->R / sc->E);
+    double v_ref = p->v0 > 0.0 ? p->v0 : (p->gamma > 0.0 ? 0.0 : 1.0);
+    double a_hertz = pow(sc->m * v_ref * v_ref * sc->R * sc->R / sc->E, 0.2);
+    sc->A = a_jkr > a_hertz ? a_jkr : a_hertz;
+    sc->alpha0 = sc->A * sc->A / sc->R;
+    sc->F0 = sc->E * sc->A * sc->A * sc->A / sc->R;
+    sc->V = sqrt(sc->F0 * sc->alpha0 / sc->m);
+    sc->T = sc->alpha0 / sc->V;
+    sc->kappa = pow(a_jkr / sc->A, 1.5);
+    sc->s_contact = cube_root(2.0 * sc->kappa);                                            /* 8.116 */
+    sc->s_sep = cube_root((p->separation == JKR_SEPARATION_PULL_OFF ? 1.5 : 0.5) * sc->kappa); /* 8.107, 8.117 */
+    if (!(isfinite(sc->V) && isfinite(sc->T) && sc->V > 0.0 && sc->T > 0.0)) {
+        snprintf(msg, n, "the parameters give no finite time scale (R* = %g, E* = %g, m* = %g)", sc->R, sc->E, sc->m);
+        return JKR_ERROR;
+    }
+    double F_ext = st->F_ext;
+    memset(st, 0, sizeof *st);
+    st->F_ext = F_ext;
+    st->t = t0;
+    st->h = 1e-3;
+    if (p->equilibrium_start) {
+        double Fc = 3.0 * PI * p->gamma * sc->R; /* 8.106 */
+        if (F_ext < -Fc) {
+            snprintf(msg, n, "equilibrium_start: F_ext = %g N is below the pull-off force -%g N: no equilibrium contact", F_ext, Fc);
+            return JKR_ERROR;
+        }
+        start_contact(m, equilibrium_s(F_ext / sc->F0, sc->kappa), 0.0);
+        st->n_contacts = 1;
+    } else if (p->gap0 == 0.0) {
+        start_contact(m, sc->s_contact, p->v0);
+        st->n_contacts = 1;
+    } else {
+        st->alpha = -p->gap0;
+        st->alpha_dot = p->v0;
+    }
+    return JKR_OK;
+}
+
+/* --- Dormand-Prince 5(4) on y = (s, v, t~) ------------------------------------------------- */
+
+typedef struct { double y[3]; } Vec;
+
+static Vec field(const JKRModel *m, Vec y) {
+    double k = m->sc.kappa, slope = branch_slope(y.y[0], k);
+    Vec d = {{y.y[1], (m->st.F_ext / m->sc.F0 - branch_force(y.y[0], k)) * slope, slope}};
+    return d;
+}
+
+static Vec axpy(Vec y, double h, const double *c, const Vec *k, int stages) {
+    for (int i = 0; i < 3; i++) {
+        double sum = 0.0;
+        for (int j = 0; j < stages; j++) sum += c[j] * k[j].y[i];
+        y.y[i] += h * sum;
+    }
+    return y;
+}
+
+/* One step of length h from y0 (k1 = f(y0)); returns y1 and, if err != NULL, the error norm. */
+static Vec rk_step(const JKRModel *m, Vec y0, Vec k1, double h, double *err) {
+    static const double a2[] = {1.0 / 5}, a3[] = {3.0 / 40, 9.0 / 40}, a4[] = {44.0 / 45, -56.0 / 15, 32.0 / 9},
+                        a5[] = {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729},
+                        a6[] = {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656},
+                        b[] = {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84},
+                        e[] = {71.0 / 57600, 0, -71.0 / 16695, 71.0 / 1920, -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
+    Vec k[7];
+    k[0] = k1;
+    k[1] = field(m, axpy(y0, h, a2, k, 1));
+    k[2] = field(m, axpy(y0, h, a3, k, 2));
+    k[3] = field(m, axpy(y0, h, a4, k, 3));
+    k[4] = field(m, axpy(y0, h, a5, k, 4));
+    k[5] = field(m, axpy(y0, h, a6, k, 5));
+    Vec y1 = axpy(y0, h, b, k, 6);
+    if (err) {
+        k[6] = field(m, y1);
+        Vec ev = axpy((Vec){{0, 0, 0}}, h, e, k, 7);
+        double tol = m->p.rtol, sum = 0.0;
+        for (int i = 0; i < 3; i++) {
+            double scale = tol + tol * fmax(fabs(y0.y[i]), fabs(y1.y[i]));
+            sum += (ev.y[i] / scale) * (ev.y[i] / scale);
+        }
+        *err = sqrt(sum / 3.0);
+    }
+    return y1;
+}
+
+typedef double (*Residual)(const JKRModel *m, Vec y, double target);
+static double res_time(const JKRModel *m, Vec y, double target) { (void)m; return y.y[2] - target; }
+static double res_sep(const JKRModel *m, Vec y, double target) { (void)target; return y.y[0] - m->sc.s_sep; }
+static double res_vel(const JKRModel *m, Vec y, double target) { (void)m; (void)target; return y.y[1]; }
+
+/* The step length theta in [lo, hi] where residual(step(y0, theta)) = 0, residual changing sign
+ * over the bracket: the Illinois variant of regula falsi, each evaluation one solver step. */
+static double locate(const JKRModel *m, Vec y0, Vec k1, double lo, double hi, Residual r, double target) {
+    double g_lo = lo == 0.0 ? r(m, y0, target) : r(m, rk_step(m, y0, k1, lo, NULL), target);
+    double g_hi = r(m, rk_step(m, y0, k1, hi, NULL), target);
+    int side = 0;
+    for (int i = 0; i < 200 && hi - lo > 4e-16 * hi; i++) {
+        double theta = (g_hi - g_lo) != 0.0 ? hi - g_hi * (hi - lo) / (g_hi - g_lo) : 0.5 * (lo + hi);
+        if (!(theta > lo && theta < hi)) theta = 0.5 * (lo + hi);
+        double g = r(m, rk_step(m, y0, k1, theta, NULL), target);
+        if (g == 0.0) return theta;
+        if ((g > 0.0) == (g_hi > 0.0)) {
+            hi = theta, g_hi = g;
+            if (side == -1) g_lo *= 0.5;
+            side = -1;
+        } else {
+            lo = theta, g_lo = g;
+            if (side == 1) g_hi *= 0.5;
+            side = 1;
+        }
+    }
+    return fabs(g_lo) < fabs(g_hi) ? lo : hi;
+}
+
+/* --- the phases ----------------------------------------------------------------------------- */
+
+static void separate(JKRModel *m, Vec y) {
+    JKRScales *sc = &m->sc;
+    JKRState *st = &m->st;
+    st->in_contact = 0;
+    st->t = y.y[2] * sc->T;
+    st->alpha = sc->alpha0 * branch_approach(y.y[0], sc->kappa);
+    st->alpha_dot = sc->V * y.y[1];
+    /* the energy stored on the branch at snap-off, relative to contact formation, is lost (8.114) */
+    st->W_diss += sc->F0 * sc->alpha0 * (branch_potential(y.y[0], sc->kappa) - branch_potential(sc->s_contact, sc->kappa));
+    st->e_n = st->v_contact > 0.0 ? fabs(st->alpha_dot) / st->v_contact : 0.0;
+    st->stuck = 0;
+}
+
+enum { NONE, TIME, SEP };
+
+static int advance_contact(JKRModel *m, double tt_end, int *event, char *msg, size_t n) {
+    JKRState *st = &m->st;
+    const double s_sep = m->sc.s_sep;
+    *event = 0;
+    while (st->tt < tt_end) {
+        Vec y0 = {{st->s, st->v, st->tt}}, k1 = field(m, y0);
+        double h = st->h, err;
+        Vec y1 = rk_step(m, y0, k1, h, &err);
+        if (!(err <= 1.0)) {
+            if (!isfinite(err)) err = 1e10;
+            st->h = h * fmax(0.1, 0.9 * pow(err, -0.2));
+            if (!(st->h > 1e-300)) { snprintf(msg, n, "step size underflow at t = %g s", st->tt * m->sc.T); return JKR_ERROR; }
+            continue;
+        }
+        if (++st->steps > MAX_STEPS) { snprintf(msg, n, "more than %lu internal steps", MAX_STEPS); return JKR_ERROR; }
+        double h_next = h * (err > 0.0 ? fmin(5.0, fmax(0.2, 0.9 * pow(err, -0.2))) : 5.0);
+        double theta = h;
+        int kind = NONE;
+        if (y1.y[2] >= tt_end) theta = locate(m, y0, k1, 0.0, h, res_time, tt_end), kind = TIME;
+        if (y0.y[0] > s_sep && y1.y[0] <= s_sep) {
+            double th = locate(m, y0, k1, 0.0, h, res_sep, 0.0);
+            if (th <= theta) theta = th, kind = SEP;
+        } else if (y0.y[1] < 0.0 && y1.y[1] > 0.0) {
+            /* a lower turning point inside the step: the pair may also have passed s_sep (pull-off
+             * rule) and come back within it, or it is bound and turns back (stuck) */
+            double th_turn = locate(m, y0, k1, 0.0, h, res_vel, 0.0);
+            Vec yt = rk_step(m, y0, k1, th_turn, NULL);
+            if (yt.y[0] < s_sep) {
+                double th = locate(m, y0, k1, 0.0, th_turn, res_sep, 0.0);
+                if (th <= theta) theta = th, kind = SEP;
+            } else if (th_turn <= theta) {
+                st->stuck = 1;
+            }
+        }
+        Vec y = kind == NONE ? y1 : rk_step(m, y0, k1, theta, NULL);
+        if (kind == TIME) y.y[2] = tt_end;
+        st->s = y.y[0], st->v = y.y[1], st->tt = y.y[2];
+        st->t = st->tt * m->sc.T;
+        if (kind == NONE) st->h = h_next;
+        if (kind == SEP) {
+            separate(m, y);
+            *event = 1;
+            return JKR_OK;
+        }
+    }
+    return JKR_OK;
+}
+
+/* First time tau in (0, dt] at which alpha + alpha_dot tau + a tau^2/2 reaches 0 from below. */
+static int contact_time(double alpha, double alpha_dot, double a, double dt, double *tau) {
+    double roots[2];
+    int count = 0;
+    if (alpha >= 0.0) { if (alpha_dot > 0.0 || (alpha_dot == 0.0 && a > 0.0)) { *tau = 0.0; return 1; } }
+    if (a == 0.0) {
+        if (alpha_dot > 0.0) roots[count++] = -alpha / alpha_dot;
+    } else {
+        double disc = alpha_dot * alpha_dot - 2.0 * a * alpha;
+        if (disc >= 0.0) {
+            double q = -0.5 * (alpha_dot + copysign(sqrt(disc), alpha_dot)); /* stable quadratic roots */
+            if (q != 0.0) roots[count++] = alpha / q;
+            roots[count++] = q / (0.5 * a);
+        }
+    }
+    double best = INFINITY;
+    for (int i = 0; i < count; i++) if (roots[i] >= 0.0 && roots[i] < best) best = roots[i];
+    if (!(best <= dt)) return 0;
+    *tau = best;
+    return 1;
+}
+
+static void advance_flight(JKRModel *m, double t_end, int *event) {
+    JKRState *st = &m->st;
+    double a = st->F_ext / m->sc.m, dt = t_end - st->t, tau;
+    *event = 0;
+    if (contact_time(st->alpha, st->alpha_dot, a, dt, &tau)) {
+        double alpha_dot = st->alpha_dot + a * tau;
+        st->t += tau;
+        st->alpha = 0.0, st->alpha_dot = alpha_dot;
+        start_contact(m, m->sc.s_contact, alpha_dot); /* the force jumps to -(8/9) Fc (8.116) */
+        st->n_contacts++;
+        *event = 1;
+        return;
+    }
+    st->alpha += st->alpha_dot * dt + 0.5 * a * dt * dt;
+    st->alpha_dot += a * dt;
+    st->t = t_end;
+}
+
+int jkr_advance(JKRModel *m, double t_end, int stop_at_events, char *msg, size_t n) {
+    JKRState *st = &m->st;
+    for (int events = 0; events < MAX_EVENTS_PER_CALL; events++) {
+        int event = 0;
+        if (st->in_contact) {
+            if (advance_contact(m, t_end / m->sc.T, &event, msg, n) != JKR_OK) return JKR_ERROR;
+        } else {
+            advance_flight(m, t_end, &event);
+        }
+        if (!event) { st->t = t_end; return JKR_OK; }
+        if (stop_at_events) return JKR_EVENT;
+    }
+    snprintf(msg, n, "more than %d contact events in one step", MAX_EVENTS_PER_CALL);
+    return JKR_ERROR;
+}
+
+void jkr_outputs(const JKRModel *m, JKROutputs *out) {
+    const JKRScales *sc = &m->sc;
+    const JKRState *st = &m->st;
+    if (st->in_contact) {
+        out->alpha = sc->alpha0 * branch_approach(st->s, sc->kappa);
+        out->alpha_dot = sc->V * st->v;
+        out->Fn = sc->F0 * branch_force(st->s, sc->kappa);
+        out->a = sc->A * st->s * st->s;
+    } else {
+        out->alpha = st->alpha, out->alpha_dot = st->alpha_dot, out->Fn = 0.0, out->a = 0.0;
+    }
+    out->E_kin = 0.5 * sc->m * out->alpha_dot * out->alpha_dot;
+    out->W_diss = st->W_diss;
+    out->e_n = st->e_n;
+    out->in_contact = st->in_contact;
+    out->n_contacts = st->n_contacts;
+    out->stuck = st->stuck;
+}
+
+double jkr_work_of_separation(const JKRModel *m) {
+    const JKRScales *sc = &m->sc;
+    return sc->F0 * sc->alpha0 * (branch_potential(sc->s_sep, sc->kappa) - branch_potential(sc->s_contact, sc->kappa));
+}

@@ -1,0 +1,80 @@
+/* The jkr-impact model: head-on impact of two adhesive elastic spheres (or a sphere and a wall)
+ * on the hysteretic JKR branch, with an external force pressing the pair together.
+ *
+ * Pure C99 + libm, no globals, no FMI types: the FMI wrappers (fmi2_cs.c, fmi3_cs.c) only
+ * translate calls. The physics and numerics are those of the Python package `dynamics`
+ * (docs/physics.md, docs/numerics.md): the contact phase is integrated in s = sqrt(a/A) with the
+ * time change dt = (dalpha/ds) dtau, so every right-hand side is a polynomial; free flight is
+ * solved exactly. Events (contact at alpha = 0, separation at alpha_s or at the pull-off point,
+ * communication points) are located by root finding on solver steps of variable length. */
+#ifndef JKR_MODEL_H
+#define JKR_MODEL_H
+
+#include <stddef.h>
+
+enum { JKR_SEPARATION_ALPHA_S = 0, JKR_SEPARATION_PULL_OFF = 1 };
+enum { JKR_OK = 0, JKR_EVENT = 1, JKR_ERROR = -1 };
+
+typedef struct {
+    double R1, R2, E1, E2, nu1, nu2, rho1, rho2; /* SI; R2 ignored for a wall */
+    int wall;              /* body 2 is an immovable flat */
+    double gamma;          /* surface energy, Fc = 3 pi gamma R* (seed convention; w = 2 gamma) */
+    int separation;        /* JKR_SEPARATION_ALPHA_S or JKR_SEPARATION_PULL_OFF */
+    double v0;             /* initial approach speed [m/s], >= 0 */
+    double gap0;           /* initial surface gap [m], >= 0 */
+    double rtol;           /* integrator tolerance on the dimensionless state */
+    int equilibrium_start; /* start at rest in equilibrium contact under the initial F_ext */
+} JKRParameters;
+
+typedef struct {
+    double R, E, m;                 /* effective radius, modulus, mass */
+    double A, alpha0, F0, V, T;     /* scales: contact radius, approach, force, velocity, time */
+    double kappa;                   /* dimensionless adhesion, in [0, 1] */
+    double s_contact, s_sep;        /* s at alpha = 0 and at separation */
+} JKRScales;
+
+typedef struct {
+    double t;                /* time [s] */
+    int in_contact;
+    double s, v, tt;         /* contact state: s, dalpha~/dt~, t~ = t/T */
+    double alpha, alpha_dot; /* flight state [m], [m/s] */
+    double h;                /* last internal step in tau */
+    double F_ext;            /* external force pressing the pair together [N], held over a step */
+    int n_contacts, stuck;
+    double W_diss, e_n, v_contact;
+    unsigned long steps;
+} JKRState;
+
+typedef struct {
+    JKRParameters p;
+    JKRScales sc;
+    JKRState st;
+} JKRModel;
+
+typedef struct {
+    double alpha, alpha_dot, Fn, a, E_kin, W_diss, e_n;
+    int in_contact, n_contacts, stuck;
+} JKROutputs;
+
+/* Default parameters: the default scene of `dynamics` (two 10 um silica spheres) at 2 v_s. */
+void jkr_default_parameters(JKRParameters *p);
+
+/* Check parameters; on failure return JKR_ERROR and write "name = value: reason" to msg. */
+int jkr_check_parameters(const JKRParameters *p, char *msg, size_t n);
+
+/* Check an input value (the external force); JKR_ERROR with a message if it is not finite. */
+int jkr_check_input(double F_ext, char *msg, size_t n);
+
+/* Derive the scales and the initial state (at t = t0) from checked parameters and st.F_ext. */
+int jkr_initialize(JKRModel *m, double t0, char *msg, size_t n);
+
+/* Advance to t_end. With stop_at_events, return JKR_EVENT at the first contact or separation
+ * (st.t is then the event time). JKR_ERROR (with msg) if the integrator fails. */
+int jkr_advance(JKRModel *m, double t_end, int stop_at_events, char *msg, size_t n);
+
+void jkr_outputs(const JKRModel *m, JKROutputs *out);
+
+/* Closed form, for checks: work of separation [J] and sticking velocity [m/s] of the rule. */
+double jkr_work_of_separation(const JKRModel *m);
+
+#endif
