@@ -5,6 +5,7 @@
 ``jkr-impact run SCENE.toml``       run a scene file (``--out DIR``, ``--json``)
 ``jkr-impact show-default``         print the default scene, a template for your own
 ``jkr-impact figures [SCENE.toml]``  the seed's figures (8.20–8.22, peeling, pressure) of a pair
+``jkr-impact fmu build [-o PATH]``  build JKRImpact.fmu (FMI 2.0 Co-Simulation) with the C compiler
 """
 
 from __future__ import annotations
@@ -42,6 +43,9 @@ def _parser() -> argparse.ArgumentParser:
     fig.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
     fig.add_argument("--hamaker", default="SiO2:silica:vacuum",
                      help="Table 8.2 entry MATERIAL:AGAINST:MEDIUM for Fig. 8.20 (default: SiO2:silica:vacuum)")
+    fmu = sub.add_parser("fmu", help="the co-simulation FMU").add_subparsers(dest="fmu_command", required=True)
+    build = fmu.add_parser("build", help="build JKRImpact.fmu from the C sources")
+    build.add_argument("-o", "--output", default="JKRImpact.fmu", help="path of the FMU (default: JKRImpact.fmu)")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder of the default run (default: {DEFAULT_OUT})")
     p.add_argument("--json", action="store_true", help="print machine-readable results instead of tables")
     return p
@@ -52,6 +56,15 @@ def main(argv: list[str] | None = None) -> int:
     from .scene import SceneError, default_scene, default_scene_text, load_scene
     from .validation import InputError
 
+    if args.command == "fmu":
+        from fmu import BuildError, build_fmu
+
+        try:
+            print(build_fmu(args.output))
+        except BuildError as exc:
+            print(f"jkr-impact: error: {exc}", file=sys.stderr)
+            return 1
+        return 0
     if args.command == "show-default":
         print(default_scene_text(), end="")
         return 0

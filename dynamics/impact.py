@@ -63,6 +63,14 @@ class Trajectory:
     def energy(self) -> np.ndarray:
         return self.kinetic + self.potential + self.dissipated
 
+    def alpha_at(self, t) -> np.ndarray:
+        """alpha at times ``t`` (within the trajectory) by cubic Hermite interpolation of the samples,
+        with alpha_dot as the slope: the force jumps sit on samples, so each piece is smooth."""
+        from scipy.interpolate import CubicHermiteSpline
+
+        keep = np.r_[True, np.diff(self.t) > 0]
+        return CubicHermiteSpline(self.t[keep], self.alpha[keep], self.alpha_dot[keep])(np.asarray(t, dtype=np.float64))
+
 
 @dataclass(frozen=True)
 class ImpactResult:
