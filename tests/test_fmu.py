@@ -325,3 +325,21 @@ def test_a_plain_c_host_runs_the_library_without_python(unzipped, tmp_path):
     pair = pair_of({})
     assert float(e_n) == pytest.approx(float(jkr.restitution(pair, DEFAULTS["v0"])), abs=1e-9)
     assert float(w_diss) == pytest.approx(jkr.work_of_separation(pair), rel=1e-9) and int(n) == 1
+
+
+def test_libcosim_runs_the_same_fmu_with_the_same_results(fmu_path):
+    cosim = pytest.importorskip("libcosimpy.CosimExecution")
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    execution = cosim.CosimExecution.from_step_size(step_size=1)  # libcosim counts time in nanoseconds
+    index = execution.add_local_slave(CosimLocalSlave(fmu_path=fmu_path, instance_name="jkr"))
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    assert execution.simulate_until(target_time=120)
+    e_n, w_diss, alpha = observer.last_real_values(index, [56, 55, 50])
+    reference = simulate_fmu(fmu_path, stop_time=1.2e-7, output_interval=1e-9)
+    assert e_n == pytest.approx(reference["e_n"][-1], abs=1e-12)
+    assert w_diss == pytest.approx(reference["W_diss"][-1], rel=1e-12)
+    assert alpha == pytest.approx(reference["alpha"][-1], rel=1e-9)
+    assert observer.last_integer_values(index, [60]) == [1]
