@@ -23,8 +23,8 @@ from xml.sax.saxutils import quoteattr
 from .variables import DEFAULT_EXPERIMENT, UNITS, VARIABLES, c_header
 
 MODEL_IDENTIFIER = "JKRImpact"
-SOURCES = ("jkr_model.c", "jkr_access.c", "fmi2_cs.c")
-HEADERS = ("jkr_model.h", "jkr_access.h")
+SOURCES = ("jkr_model.c", "jkr_access.c", "fmu_instance.c", "fmi2_cs.c")
+HEADERS = ("jkr_model.h", "jkr_access.h", "fmu_instance.h")
 CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wconversion", "-Werror", "-fPIC",
           "-fvisibility=hidden")
 LOG_CATEGORIES = (("logEvents", "contacts and separations"), ("logStatusError", "errors, with their reason"),
