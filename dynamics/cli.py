@@ -5,7 +5,7 @@
 ``jkr-impact run SCENE.toml``       run a scene file (``--out DIR``, ``--json``)
 ``jkr-impact show-default``         print the default scene, a template for your own
 ``jkr-impact figures [SCENE.toml]``  the seed's figures (8.20–8.22, peeling, pressure) of a pair
-``jkr-impact fmu build [-o PATH]``  build JKRImpact.fmu (FMI 2.0 Co-Simulation) with the C compiler
+``jkr-impact fmu build [-o PATH] [--fmi 2|3]``  build JKRImpact.fmu (Co-Simulation) with the C compiler
 """
 
 from __future__ import annotations
@@ -46,6 +46,7 @@ def _parser() -> argparse.ArgumentParser:
     fmu = sub.add_parser("fmu", help="the co-simulation FMU").add_subparsers(dest="fmu_command", required=True)
     build = fmu.add_parser("build", help="build JKRImpact.fmu from the C sources")
     build.add_argument("-o", "--output", default="JKRImpact.fmu", help="path of the FMU (default: JKRImpact.fmu)")
+    build.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (default: 2)")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder of the default run (default: {DEFAULT_OUT})")
     p.add_argument("--json", action="store_true", help="print machine-readable results instead of tables")
     return p
@@ -60,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         from fmu import BuildError, build_fmu
 
         try:
-            print(build_fmu(args.output))
+            print(build_fmu(args.output, fmi_version=args.fmi))
         except BuildError as exc:
             print(f"jkr-impact: error: {exc}", file=sys.stderr)
             return 1

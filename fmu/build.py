@@ -23,12 +23,18 @@ from xml.sax.saxutils import quoteattr
 from .variables import DEFAULT_EXPERIMENT, UNITS, VARIABLES, c_header
 
 MODEL_IDENTIFIER = "JKRImpact"
-SOURCES = ("jkr_model.c", "jkr_access.c", "fmu_instance.c", "fmi2_cs.c")
+CORE = ("jkr_model.c", "jkr_access.c", "fmu_instance.c")
+WRAPPER = {2: "fmi2_cs.c", 3: "fmi3_cs.c"}
 HEADERS = ("jkr_model.h", "jkr_access.h", "fmu_instance.h")
 CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wconversion", "-Werror", "-fPIC",
           "-fvisibility=hidden")
 LOG_CATEGORIES = (("logEvents", "contacts and separations"), ("logStatusError", "errors, with their reason"),
                   ("logAll", "everything"))
+DESCRIPTION = "Head-on impact of two adhesive elastic spheres (or a sphere and a wall) on the hysteretic JKR branch"
+
+
+def sources(fmi_version: int) -> tuple[str, ...]:
+    return CORE + (WRAPPER[fmi_version],)
 
 
 class BuildError(RuntimeError):
@@ -49,46 +55,71 @@ def source_dir() -> Path:
     return Path(str(resources.files("fmu").joinpath("src")))
 
 
-def platform_folder() -> str:
+def platform_folder(fmi_version: int) -> str:
+    """binaries/ subfolder: FMI 2.0 names like linux64, FMI 3.0 like x86_64-linux."""
     system = {"Linux": "linux", "Darwin": "darwin", "Windows": "win"}[platform.system()]
-    return system + ("64" if platform.architecture()[0] == "64bit" else "32")
+    if fmi_version == 2:
+        return system + ("64" if platform.architecture()[0] == "64bit" else "32")
+    machine = {"AMD64": "x86_64", "arm64": "aarch64"}.get(platform.machine(), platform.machine())
+    return f"{machine}-{system if system != 'win' else 'windows'}"
+
+
+def _xml_common(experiment: bool = True) -> dict[str, str]:
+    """XML fragments that both model descriptions share."""
+
+    def unit(name: str, base: dict[str, int]) -> str:
+        exponents = " ".join(f'{k}="{e}"' for k, e in base.items())
+        return f"    <Unit name={quoteattr(name)}><BaseUnit {exponents}/></Unit>"
+
+    return dict(
+        units="\n".join(unit(name, base) for name, base in UNITS.items()),
+        categories="\n".join(f'    <Category name="{n}" description={quoteattr(d)}/>' for n, d in LOG_CATEGORIES),
+        experiment=" ".join(f'{k}="{v!r}"' for k, v in DEFAULT_EXPERIMENT.items()),
+    )
+
+
+def _variability(v) -> str:
+    return "fixed" if v.causality == "parameter" else ("continuous" if v.type == "Real" else "discrete")
+
+
+def _start(v) -> str:
+    if v.start is None:
+        return ""
+    return f' start="{str(v.start).lower() if v.type == "Boolean" else repr(v.start)}"'
+
+
+def _initial(v) -> str:
+    return ' initial="calculated"' if v.causality == "output" else ""
+
+
+def _unit(v) -> str:
+    return f' unit="{v.unit}"' if v.unit and v.type == "Real" else ""
 
 
 def model_guid() -> str:
     """A GUID derived from the sources and the variable table: same code, same GUID."""
     digest = hashlib.sha256()
-    for name in SOURCES + HEADERS:
+    for name in CORE + tuple(WRAPPER.values()) + HEADERS:
         digest.update((source_dir() / name).read_bytes())
     digest.update(repr(VARIABLES).encode())
     return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=5)) + "}"
 
 
-def model_description(guid: str) -> str:
-    """modelDescription.xml for FMI 2.0 Co-Simulation."""
-    index = {v.name: i for i, v in enumerate(VARIABLES, start=1)}
-    def unit(name: str, base: dict[str, int]) -> str:
-        exponents = " ".join(f'{k}="{e}"' for k, e in base.items())
-        return f"    <Unit name={quoteattr(name)}><BaseUnit {exponents}/></Unit>"
+def model_description(guid: str, fmi_version: int = 2) -> str:
+    """modelDescription.xml for FMI 2.0 or 3.0 Co-Simulation, from the variable table."""
+    return (_model_description_2 if fmi_version == 2 else _model_description_3)(guid, **_xml_common())
 
-    units = "\n".join(unit(name, base) for name, base in UNITS.items())
-    variables = []
-    for v in VARIABLES:
-        variability = "fixed" if v.causality == "parameter" else ("continuous" if v.type == "Real" else "discrete")
-        initial = ' initial="calculated"' if v.causality == "output" else ""
-        start = ""
-        if v.start is not None:
-            start = f' start="{str(v.start).lower() if v.type == "Boolean" else repr(v.start)}"'
-        unit = f' unit="{v.unit}"' if v.unit and v.type == "Real" else ""
-        variables.append(f'    <ScalarVariable name="{v.name}" valueReference="{v.vr}" causality="{v.causality}" '
-                         f'variability="{variability}"{initial} description={quoteattr(v.description)}>\n'
-                         f'      <{v.type}{start}{unit}/>\n    </ScalarVariable>')
+
+def _model_description_2(guid: str, units: str, categories: str, experiment: str) -> str:
+    index = {v.name: i for i, v in enumerate(VARIABLES, start=1)}
+    variables = "\n".join(
+        f'    <ScalarVariable name="{v.name}" valueReference="{v.vr}" causality="{v.causality}" variability="{_variability(v)}"'
+        f"{_initial(v)} description={quoteattr(v.description)}>\n"
+        f"      <{v.type}{_start(v)}{_unit(v)}/>\n    </ScalarVariable>" for v in VARIABLES)
     outputs = "\n".join(f'      <Unknown index="{index[v.name]}"/>' for v in VARIABLES if v.causality == "output")
-    experiment = " ".join(f'{k}="{v!r}"' for k, v in DEFAULT_EXPERIMENT.items())
-    files = "\n".join(f'      <File name="{name}"/>' for name in SOURCES)
-    categories = "\n".join(f'    <Category name="{n}" description={quoteattr(d)}/>' for n, d in LOG_CATEGORIES)
+    files = "\n".join(f'      <File name="{name}"/>' for name in sources(2))
     return f'''<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="{MODEL_IDENTIFIER}" guid="{guid}"
-  description="Head-on impact of two adhesive elastic spheres (or a sphere and a wall) on the hysteretic JKR branch"
+<fmiModelDescription fmiVersion="2.0" modelName="{MODEL_IDENTIFIER}" guid="{guid}" description="{DESCRIPTION}"
   generationTool="jkr-impact" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true"
     canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"
@@ -106,7 +137,7 @@ def model_description(guid: str) -> str:
   </LogCategories>
   <DefaultExperiment {experiment}/>
   <ModelVariables>
-{chr(10).join(variables)}
+{variables}
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -120,36 +151,94 @@ def model_description(guid: str) -> str:
 '''
 
 
-def compile_library(build: Path, guid: str, cc: str | None = None) -> Path:
-    """Compile the shared library into ``build``; raise BuildError with the compiler's output."""
+_TYPE3 = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
+
+
+def _model_description_3(guid: str, units: str, categories: str, experiment: str) -> str:
+    time = '    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s"/>\n'
+    variables = time + "\n".join(
+        f'    <{_TYPE3[v.type]} name="{v.name}" valueReference="{v.vr}" causality="{v.causality}" variability="{_variability(v)}"'
+        f"{_start(v)}{_unit(v)} description={quoteattr(v.description)}/>" for v in VARIABLES)
+    outputs = [v.vr for v in VARIABLES if v.causality == "output"]
+    structure = "\n".join([f'    <Output valueReference="{vr}"/>' for vr in outputs] +
+                          [f'    <InitialUnknown valueReference="{vr}"/>' for vr in outputs])
+    return f'''<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="{MODEL_IDENTIFIER}" instantiationToken="{guid}" description="{DESCRIPTION}"
+  generationTool="jkr-impact" variableNamingConvention="flat">
+  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true"
+    canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false"
+    hasEventMode="true" mightReturnEarlyFromDoStep="true" canReturnEarlyAfterIntermediateUpdate="false"
+    providesIntermediateUpdate="false"/>
+  <UnitDefinitions>
+{units}
+  </UnitDefinitions>
+  <LogCategories>
+{categories}
+  </LogCategories>
+  <DefaultExperiment {experiment}/>
+  <ModelVariables>
+{variables}
+  </ModelVariables>
+  <ModelStructure>
+{structure}
+  </ModelStructure>
+</fmiModelDescription>
+'''
+
+
+def build_description(guid: str) -> str:
+    """sources/buildDescription.xml (FMI 3.0): how to rebuild the library from the sources."""
+    files = "\n".join(f'      <SourceFile name="{name}"/>' for name in sources(3))
+    return f'''<?xml version="1.0" encoding="UTF-8"?>
+<fmiBuildDescription fmiVersion="3.0">
+  <BuildConfiguration modelIdentifier="{MODEL_IDENTIFIER}">
+    <SourceFileSet language="C99">
+{files}
+    </SourceFileSet>
+    <Library name="m"/>
+  </BuildConfiguration>
+</fmiBuildDescription>
+'''
+
+
+def compile_library(build: Path, fmi_version: int, cc: str | None = None) -> Path:
+    """Compile the shared library into ``build`` (which holds the generated headers); raise
+    BuildError with the compiler's output."""
     compiler = cc or os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
     if not compiler:
         raise BuildError("no C compiler found (set CC or install cc/gcc)")
     library = build / f"{MODEL_IDENTIFIER}{'.dylib' if platform.system() == 'Darwin' else '.so'}"
     command = [compiler, *CFLAGS, "-shared", f"-I{fmi_headers()}", f"-I{build}", f"-I{source_dir()}",
-               f'-DMODEL_GUID="{guid}"', *(str(source_dir() / s) for s in SOURCES), "-o", str(library), "-lm"]
+               *(str(source_dir() / s) for s in sources(fmi_version)), "-o", str(library), "-lm"]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
         raise BuildError(f"compiling the FMU failed:\n{' '.join(command)}\n{done.stderr}")
     return library
 
 
-def build_fmu(path: str | Path = f"{MODEL_IDENTIFIER}.fmu", cc: str | None = None) -> Path:
-    """Build the FMI 2.0 Co-Simulation FMU at ``path``; returns the path. Nothing is left half-written:
-    the archive is assembled in a temporary folder and moved into place at the end."""
+def build_fmu(path: str | Path = f"{MODEL_IDENTIFIER}.fmu", fmi_version: int = 2, cc: str | None = None) -> Path:
+    """Build the FMI ``fmi_version`` (2 or 3) Co-Simulation FMU at ``path``; returns the path.
+    Nothing is left half-written: the archive is assembled in a temporary folder and moved in."""
+    if fmi_version not in WRAPPER:
+        raise ValueError(f"fmi_version = {fmi_version!r} is not valid; choose 2 or 3")
     path = Path(path)
     guid = model_guid()
+    generated = {"jkr_variables.h": c_header(), "jkr_guid.h": f'#define MODEL_GUID "{guid}"\n'}
     with tempfile.TemporaryDirectory() as tmp:
         build = Path(tmp)
-        (build / "jkr_variables.h").write_text(c_header())
-        library = compile_library(build, guid, cc)
+        for name, text in generated.items():
+            (build / name).write_text(text)
+        library = compile_library(build, fmi_version, cc)
         archive = build / "out.fmu"
         with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("modelDescription.xml", model_description(guid))
-            z.write(library, f"binaries/{platform_folder()}/{library.name}")
-            for name in SOURCES + HEADERS:
+            z.writestr("modelDescription.xml", model_description(guid, fmi_version))
+            z.write(library, f"binaries/{platform_folder(fmi_version)}/{library.name}")
+            for name in sources(fmi_version) + HEADERS:
                 z.write(source_dir() / name, f"sources/{name}")
-            z.write(build / "jkr_variables.h", "sources/jkr_variables.h")
+            for name, text in generated.items():
+                z.writestr(f"sources/{name}", text)
+            if fmi_version == 3:
+                z.writestr("sources/buildDescription.xml", build_description(guid))
         path.parent.mkdir(parents=True, exist_ok=True)
         shutil.move(str(archive), path)
     return path

@@ -54,7 +54,7 @@ VARIABLES = [
     Variable("stuck", 71, "Boolean", "output", None, "", "in contact and turned back before separating (bound pair)"),
 ]
 
-UNITS = {"m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "N": {"kg": 1, "m": 1, "s": -2}, "J": {"kg": 1, "m": 2, "s": -2},
+UNITS = {"s": {"s": 1}, "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "N": {"kg": 1, "m": 1, "s": -2}, "J": {"kg": 1, "m": 2, "s": -2},
          "Pa": {"kg": 1, "m": -1, "s": -2}, "kg/m3": {"kg": 1, "m": -3}, "J/m2": {"kg": 1, "s": -2}, "1": {}}
 
 

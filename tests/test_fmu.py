@@ -343,3 +343,45 @@ def test_libcosim_runs_the_same_fmu_with_the_same_results(fmu_path):
     assert w_diss == pytest.approx(reference["W_diss"][-1], rel=1e-12)
     assert alpha == pytest.approx(reference["alpha"][-1], rel=1e-9)
     assert observer.last_integer_values(index, [60]) == [1]
+
+
+@pytest.fixture(scope="module")
+def fmu3_path(tmp_path_factory) -> str:
+    from dynamics import cli
+
+    path = tmp_path_factory.mktemp("fmu3") / "JKRImpact3.fmu"
+    assert cli.main(["fmu", "build", "-o", str(path), "--fmi", "3"]) == 0
+    return str(path)
+
+
+def test_fmi3_build_validates_and_without_events_equals_the_fmi2_build(fmu_path, fmu3_path):
+    assert validate_fmu(fmu3_path) == []
+    names = zipfile.ZipFile(fmu3_path).namelist()
+    assert "binaries/x86_64-linux/JKRImpact.so" in names and "sources/buildDescription.xml" in names
+    r2 = simulate_fmu(fmu_path, output_interval=1e-9)
+    r3 = simulate_fmu(fmu3_path, output_interval=1e-9)
+    for name in ("alpha", "alpha_dot", "Fn", "a", "E_kin", "W_diss", "e_n", "n_contacts", "in_contact", "stuck"):
+        assert np.array_equal(r2[name], r3[name]), name
+
+
+def test_fmi3_event_mode_and_early_return_stop_at_contact_and_separation(fmu3_path):
+    pair = pair_of({})
+    ref = simulate_impact(pair, DEFAULTS["v0"], gap=DEFAULTS["gap0"])
+    r = simulate_fmu(fmu3_path, output_interval=1e-8, early_return_allowed=True, use_event_mode=True)
+    regular = np.isclose(r["time"] / 1e-8, np.round(r["time"] / 1e-8), rtol=0, atol=1e-9)
+    events = np.unique(r["time"][~regular])
+    assert events.size == 2
+    assert events[0] == pytest.approx(DEFAULTS["gap0"] / DEFAULTS["v0"], rel=1e-14)
+    assert events[1] == pytest.approx(ref.t_separation, rel=1e-9)
+    at_contact = np.flatnonzero(r["time"] == events[0])
+    assert r["in_contact"][at_contact[-1]] and r["Fn"][at_contact[-1]] == pytest.approx(jkr.jkr_constants(pair).F_contact, rel=1e-12)
+    plain = simulate_fmu(fmu3_path, output_interval=1e-8)
+    assert r["e_n"][-1] == pytest.approx(plain["e_n"][-1], abs=1e-10)
+    assert r["alpha"][-1] == pytest.approx(plain["alpha"][-1], rel=1e-9)
+
+
+def test_fmi3_refuses_bad_input_with_a_logged_reason(fmu3_path):
+    messages = []
+    with pytest.raises(Exception):
+        simulate_fmu(fmu3_path, start_values={"nu1": 0.9}, logger=lambda *args: messages.append(args))
+    assert any(b"nu1 = 0.9 is not valid" in message for *_, message in messages)

@@ -8,9 +8,7 @@
 #include "fmu_instance.h"
 #include "jkr_access.h"
 
-#ifndef MODEL_GUID
-#error "MODEL_GUID must be defined by the build"
-#endif
+#include "jkr_guid.h" /* MODEL_GUID, generated with the model description */
 
 typedef struct {
     Instance base; /* first: an fmi2Component is also an Instance */
