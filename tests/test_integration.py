@@ -11,6 +11,7 @@ import pytest
 from dynamics import jkr
 from dynamics.bodies import Material, Pair, Sphere, Wall
 from dynamics.impact import IntegrationError, simulate_impact, simulate_impacts
+from dynamics.regime import DMTRegimeWarning
 from dynamics.validation import InputError
 
 from .conftest import SILICA, STEEL
@@ -38,7 +39,9 @@ def test_accuracy_over_the_documented_range(rule):
         vs = jkr.sticking_velocity(p, rule)
         pairs += [p] * ratios.size
         v += list(ratios * vs)
-    r = simulate_impacts(pairs, np.array(v), separation=rule)
+    # the range reaches small, stiff, weakly adhesive pairs where JKR gives way to DMT: said, not hidden
+    with pytest.warns(DMTRegimeWarning, match="DMT regime"):
+        r = simulate_impacts(pairs, np.array(v), separation=rule)
     assert not np.any(r.stuck)
     assert np.max(np.abs(r.de_n)) <= 1e-9
     assert np.max(np.abs(r.energy_loss - r.Ws) / r.kinetic_energy) <= 1e-9
