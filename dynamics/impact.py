@@ -31,7 +31,7 @@ import numpy as np
 from . import branch, jkr, regime
 from . import validation as check
 from .bodies import Pair
-from .integrator import SOLVERS, Settings, contact_batch
+from .integrator import SOLVERS, Settings, contact_batch, free_oscillation
 from .scaling import impact_scales
 
 #: The accurate setting: |e_n − closed form| ≤ 1e-9 over the documented range (docs/numerics.md).
@@ -362,3 +362,36 @@ def _flight(t, alpha_start, t_start, velocity, m, dissipated) -> dict[str, np.nd
     zeros = np.zeros_like(t)
     return dict(t=t, alpha=alpha_start + velocity * (t - t_start), alpha_dot=zeros + velocity, Fn=zeros, a=zeros,
                 kinetic=zeros + 0.5 * m * velocity**2, potential=zeros, dissipated=zeros + dissipated)
+
+
+@dataclass(frozen=True)
+class BoundOscillation:
+    """A stuck pair integrated for many periods on the branch (no damping: it never stops)."""
+
+    periods: float  # elapsed time over the oscillation period (by quadrature)
+    period: float  # [s]
+    energy_drift: float  # [J], the first integral at the end minus at contact
+    kinetic_energy: float  # [J], at impact
+    steps: int
+
+
+def bound_oscillation(pair: Pair, v_impact: float, periods: int = 10_000, *, separation: str = "alpha_s",
+                      rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, solver: str = DEFAULT_SOLVER) -> BoundOscillation:
+    """Integrate a pair that sticks (v_impact < v_s) for ``periods`` oscillations between its two
+    turning points, to see that the integration keeps its energy over long times."""
+    v = check.real("v_impact", v_impact, low=0.0)
+    if isinstance(periods, bool) or not isinstance(periods, int) or periods < 1:
+        raise check.InputError(f"periods = {periods!r} is not valid; valid range: integer ≥ 1")
+    if v >= jkr.sticking_velocity(pair, separation):
+        raise check.InputError(f"v_impact = {v:.6g} m/s is not below v_s = {jkr.sticking_velocity(pair, separation):.6g} m/s: the pair does not stick")
+    sc = impact_scales(pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, v)
+    k, v0 = float(sc.kappa), v / float(sc.V)
+    period_tau, period_t = jkr.oscillation_period(k, v0, separation)
+    settings = _settings(solver, rtol, atol, max(4096, 200 * periods), 0)
+    y, steps, ok = free_oscillation(jnp.asarray(k), jnp.asarray(v0), jnp.asarray(periods * period_tau), settings)
+    if not bool(ok):
+        raise IntegrationError(f"the solver failed within {settings.max_steps} steps")
+    start = 0.5 * v0**2 + branch.potential(branch.point("contact", k), k)
+    drift = float(sc.energy) * (0.5 * float(y[1]) ** 2 + branch.potential(float(y[0]), k) - start)
+    return BoundOscillation(periods=float(y[2]) / period_t, period=period_t * float(sc.T), energy_drift=drift,
+                            kinetic_energy=0.5 * pair.m_eff * v**2, steps=int(steps))

@@ -192,3 +192,16 @@ def _final(sol):
 def contact_batch(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
     """:func:`contact` vectorised over 1-D arrays of kappa, v0 and s_sep, compiled once per shape."""
     return jax.vmap(partial(contact, settings=settings))(kappa, v0, s_sep)
+
+
+@partial(jax.jit, static_argnames=("settings",))
+def free_oscillation(kappa, v0, tau_end, settings: Settings):
+    """Integrate a bound pair from contact formation for the fixed duration tau_end, without
+    events (the pair never leaves the branch): the final state and the accepted step count."""
+    y0 = (branch.point("contact", kappa), v0, jnp.zeros_like(v0))
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(_vector_field), SOLVERS[settings.solver](), t0=0.0, t1=tau_end, dt0=None, y0=y0, args=kappa,
+        stepsize_controller=diffrax.PIDController(rtol=settings.rtol, atol=settings.atol), max_steps=settings.max_steps,
+        saveat=diffrax.SaveAt(t1=True), throw=False,
+    )
+    return _final(sol), sol.stats["num_accepted_steps"], sol.result == diffrax.RESULTS.successful

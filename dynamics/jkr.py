@@ -315,3 +315,32 @@ def impact_outcomes(pair: Pair, v_impact, separation: str = "alpha_s") -> dict[s
         force_max=sc.F0 * branch.force(s_max, sc.kappa),
         a_max=sc.A * s_max**2,
     )
+
+
+def _turning_points(kappa: float, v0: float, separation: str) -> tuple[float, float]:
+    """s at the two turning points of a bound pair: in tension (between s_sep and s_contact) and at
+    maximum compression."""
+    s_contact = branch.point("contact", kappa)
+    level = branch.potential(s_contact, kappa) + 0.5 * v0 * v0
+    s_sep = branch.point(separation_rule(separation), kappa)
+    low = optimize.brentq(lambda s: branch.potential(s, kappa) - level, s_sep, s_contact, xtol=1e-300, rtol=1e-15)
+    return low, float(max_compression_s(kappa, v0))
+
+
+def oscillation_period(kappa: float, v0: float, separation: str = "alpha_s") -> tuple[float, float]:
+    """Period of a bound pair in the solver's time tau and in dimensionless time t̃, by quadrature.
+
+    Between the turning points v² = 2(E − Ũ(s)) = 2(s − low)(high − s)·g(s), where g is Ũ(s) − E
+    divided by (s − low)(s − high) (polynomial division, no cancellation), so
+    dτ = ds/|v| and dt̃ = (dα̃/ds)·dτ integrate with quad's (s − low)^(-1/2)(high − s)^(-1/2) weight."""
+    low, high = _turning_points(kappa, v0, separation)
+    energy = branch.potential(high, kappa)
+    coefficients = np.array([8 / 15, 0, 0, -8 / 3 * kappa, 0, 0, 2 * kappa**2, 0, 0, 0, -energy])  # Ũ(s) − E
+    quotient, _ = np.polydiv(coefficients, np.poly([low, high]))
+
+    def period(weight):
+        f = lambda s: weight(s) / np.sqrt(2.0 * np.polyval(quotient, s))  # noqa: E731
+        value, _ = integrate.quad(f, low, high, weight="alg", wvar=(-0.5, -0.5), epsabs=0.0, epsrel=1e-12, limit=200)
+        return 2.0 * value
+
+    return period(lambda s: 1.0), period(lambda s: branch.approach_slope(s, kappa))
