@@ -17,8 +17,9 @@ integrated state; the closed form (:mod:`dynamics.jkr`) sits beside them only fo
 
 from __future__ import annotations
 
+import concurrent.futures
 import functools
-import math
+import os
 import time
 import warnings
 from collections.abc import Sequence
@@ -38,7 +39,7 @@ from .scaling import impact_scales
 DEFAULT_SOLVER, DEFAULT_RTOL, DEFAULT_ATOL = "Dopri8", 1e-12, 1e-12
 #: Largest number of impacts in one compiled call; batches are padded to a power of two up to it,
 #: so the number of distinct compiled shapes stays small.
-CHUNK = 1024
+CHUNK = 512
 
 
 class IntegrationError(RuntimeError):
@@ -262,29 +263,54 @@ def _executable(width: int, settings: Settings):
 
 
 def _run_chunked(kappa, v0, s_sep, settings: Settings, progress: bool, timing: dict) -> dict[str, np.ndarray]:
-    """Run the compiled batch in chunks of at most CHUNK impacts, each padded to a power of two."""
-    n = kappa.size
-    starts = range(0, n, CHUNK)
-    if progress and n > CHUNK:
-        from tqdm import tqdm
+    """Run the compiled batch in chunks of at most CHUNK impacts, each padded to a power of two.
 
-        starts = tqdm(starts, total=math.ceil(n / CHUNK), unit="chunk", desc=f"{n} impacts")
-    pieces = []
-    for lo in starts:
-        hi = min(lo + CHUNK, n)
-        width = 1 << (hi - lo - 1).bit_length()
-        pad = np.r_[np.arange(lo, hi), np.full(width - (hi - lo), hi - 1)]  # repeat the last impact
+    Chunks run on a thread pool, one per core: XLA's CPU loops use one core per call, and a
+    compiled call releases the GIL. Impacts are sorted by their dimensionless parameters first, so
+    that a chunk holds impacts of similar cost (a vmapped solve runs as long as its slowest member)."""
+    n = kappa.size
+    order = np.lexsort((v0, kappa))
+    chunks = [order[lo:lo + CHUNK] for lo in range(0, n, CHUNK)]
+    executables = []
+    for idx in chunks:
+        width = 1 << (idx.size - 1).bit_length()
         compiled = _executable.cache_info().currsize
         executable, seconds = _executable(width, settings)
         if _executable.cache_info().currsize > compiled:
             timing["compile"] += seconds
-        start = time.perf_counter()
+        executables.append((executable, np.r_[idx, np.full(width - idx.size, idx[-1])]))  # pad: repeat the last
+
+    def run(job):
+        executable, pad = job
         out = executable(jnp.asarray(kappa[pad]), jnp.asarray(v0[pad]), jnp.asarray(s_sep[pad]))
-        out = jax.block_until_ready(out)
-        timing["run"] += time.perf_counter() - start
-        pieces.append(jax.tree.map(lambda x: np.asarray(x)[: hi - lo], out._asdict()))
-    return {k: (np.concatenate([p[k] for p in pieces]) if k != "samples" else
-                tuple(np.concatenate([p[k][i] for p in pieces]) for i in range(3))) for k in pieces[0]}
+        return jax.tree.map(lambda x: np.asarray(x), jax.block_until_ready(out)._asdict())
+
+    start = time.perf_counter()
+    if len(executables) == 1:  # no pool for one chunk: its start-up would cost more than it saves
+        pieces = [run(executables[0])]
+    else:
+        with concurrent.futures.ThreadPoolExecutor(max_workers=min(len(chunks), os.cpu_count() or 1)) as pool:
+            results = pool.map(run, executables)
+            if progress and n > CHUNK:
+                from tqdm import tqdm
+
+                results = tqdm(results, total=len(chunks), unit="chunk", desc=f"{n} impacts")
+            pieces = list(results)
+    timing["run"] += time.perf_counter() - start
+    merged = {}
+    for key in pieces[0]:
+        if key == "samples":
+            merged[key] = tuple(_unsort(order, [p[key][i][: idx.size] for p, idx in zip(pieces, chunks)]) for i in range(3))
+        else:
+            merged[key] = _unsort(order, [p[key][: idx.size] for p, idx in zip(pieces, chunks)])
+    return merged
+
+
+def _unsort(order: np.ndarray, parts: list[np.ndarray]) -> np.ndarray:
+    sorted_values = np.concatenate(parts)
+    out = np.empty_like(sorted_values)
+    out[order] = sorted_values
+    return out
 
 
 def _assemble(sol, sc, m, v, gap, separation, settings) -> ImpactResult:

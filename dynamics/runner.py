@@ -85,7 +85,7 @@ def run_scene(scene: Scene, out_dir: str | Path | None = None, *, progress: bool
         run.result = simulate_impacts(pair, v, trajectory=scene.wants("trajectories"), progress=progress, **options)
     if scene.wants("verification"):
         speeds = v
-        if progress and v.size > 1024:
+        if progress and v.size > 512:
             from tqdm import tqdm
 
             speeds = tqdm(v, desc="contact-time quadrature", unit="impact")
