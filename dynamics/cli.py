@@ -6,6 +6,7 @@
 ``jkr-impact show-default``         print the default scene, a template for your own
 ``jkr-impact figures [SCENE.toml]``  the seed's figures (8.20–8.22, peeling, pressure) of a pair
 ``jkr-impact fmu build [-o PATH] [--fmi 2|3]``  build JKRImpact.fmu (Co-Simulation) with the C compiler
+``jkr-impact bench [--out DIR] [--quick]``  work–precision benchmark: tables and a figure
 """
 
 from __future__ import annotations
@@ -43,6 +44,9 @@ def _parser() -> argparse.ArgumentParser:
     fig.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
     fig.add_argument("--hamaker", default="SiO2:silica:vacuum",
                      help="Table 8.2 entry MATERIAL:AGAINST:MEDIUM for Fig. 8.20 (default: SiO2:silica:vacuum)")
+    bench = sub.add_parser("bench", help="work-precision benchmark (run time against error), tables and a figure")
+    bench.add_argument("--out", default="benchmark", help="output folder (default: benchmark)")
+    bench.add_argument("--quick", action="store_true", help="fewer solvers, tolerances and impacts (about a minute)")
     fmu = sub.add_parser("fmu", help="the co-simulation FMU").add_subparsers(dest="fmu_command", required=True)
     build = fmu.add_parser("build", help="build JKRImpact.fmu from the C sources")
     build.add_argument("-o", "--output", default="JKRImpact.fmu", help="path of the FMU (default: JKRImpact.fmu)")
@@ -65,6 +69,14 @@ def main(argv: list[str] | None = None) -> int:
         except BuildError as exc:
             print(f"jkr-impact: error: {exc}", file=sys.stderr)
             return 1
+        return 0
+    if args.command == "bench":
+        _enable_compilation_cache()
+        from .benchmark import run_benchmark
+
+        run_benchmark(args.out, quick=args.quick)
+        print((Path(args.out) / "benchmark.md").read_text(), end="")
+        print(f"Wrote {args.out}/benchmark.md, benchmark.json, benchmark.png")
         return 0
     if args.command == "show-default":
         print(default_scene_text(), end="")

@@ -1,0 +1,443 @@
+"""Work–precision benchmark: run time against error, side by side in one run, on the same impacts.
+
+``jkr-impact bench [--out DIR] [--quick]`` (also ``examples/benchmark.py``) measures, for impacts of
+the default pair at v/v_s from 1.01 to 100 (seed's separation rule):
+
+* this project: diffrax Tsit5, Dopri5, Dopri8 over tolerances, single impacts (``simulate_impact``,
+  one call each, as a user calls it) and batches (``simulate_impacts``);
+* what users write instead: scipy ``solve_ivp`` (RK45, DOP853, LSODA) with events on the same
+  equations, and a fixed-step velocity-Verlet loop in alpha, as discrete-element codes do;
+* the FMU's C core on its own (a small C driver) and through fmpy;
+* LAMMPS's granular ``jkr`` model where the ``lammps`` module is importable (skipped otherwise);
+* the closed form and the contact-time quadrature: the floor no integrator can beat.
+
+Errors: the worst |e_n − closed form| over the impacts and the worst contact-time error against the
+quadrature. Compile time is reported apart from run time. Writes ``benchmark.md`` (the tables),
+``benchmark.json`` and ``benchmark.png`` (log–log run time against error) to the output folder.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import shutil
+import subprocess
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import branch, jkr
+from .bodies import Material, Pair, Sphere
+from .impact import simulate_impact, simulate_impacts
+from .scaling import impact_scales
+
+TOLERANCES = (1e-4, 1e-6, 1e-8, 1e-10, 1e-11, 1e-12)
+
+
+@dataclass
+class Row:
+    method: str
+    mode: str  # "single", "batch", "C", "floor"
+    setting: str
+    seconds_per_impact: float
+    max_de_n: float
+    max_dt_c: float
+    steps: float = float("nan")
+    compile_seconds: float = 0.0
+    impacts: int = 0
+
+
+@dataclass
+class Case:
+    """The impacts every method integrates, with the closed-form answers."""
+
+    pair: Pair
+    v: np.ndarray
+    e_n: np.ndarray
+    t_c: np.ndarray
+    kappa: np.ndarray = field(init=False)
+    v0: np.ndarray = field(init=False)
+    s_sep: np.ndarray = field(init=False)
+    T: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        sc = impact_scales(self.pair.R_eff, self.pair.E_eff, self.pair.m_eff, self.pair.gamma, self.v)
+        self.kappa, self.v0, self.T = sc.kappa, self.v / sc.V, sc.T
+        self.s_sep = branch.point("alpha_s", sc.kappa)
+
+    def errors(self, e_n, t_c) -> tuple[float, float]:
+        k = len(e_n)
+        return float(np.max(np.abs(np.asarray(e_n) - self.e_n[:k]))), float(np.max(np.abs(np.asarray(t_c) / self.t_c[:k] - 1)))
+
+
+def default_pair() -> Pair:
+    silica = Material(E=7.2e10, nu=0.17, rho=2200.0)
+    return Pair(Sphere(5e-6, silica), Sphere(5e-6, silica), gamma=0.03)
+
+
+def make_case(n: int) -> Case:
+    pair = default_pair()
+    v = jkr.sticking_velocity(pair) * np.geomspace(1.01, 100.0, n)
+    return Case(pair, v, jkr.restitution(pair, v), np.array([jkr.contact_time(pair, x) for x in v]))
+
+
+# --- this project ---------------------------------------------------------------------------------
+
+
+def diffrax_rows(single: Case, batch: Case, solvers, tolerances) -> list[Row]:
+    rows = []
+    for solver in solvers:
+        for tol in tolerances:
+            opts = dict(solver=solver, rtol=tol, atol=tol)
+            warm = simulate_impact(single.pair, single.v[0], **opts)
+            start = time.perf_counter()
+            results = [simulate_impact(single.pair, x, **opts) for x in single.v]
+            per = (time.perf_counter() - start) / single.v.size
+            de, dt = single.errors([r.e_n for r in results], [r.contact_time for r in results])
+            rows.append(Row("diffrax " + solver, "single", f"rtol={tol:g}", per, de, dt, float(np.mean([r.steps for r in results])),
+                            warm.timing["compile"], single.v.size))
+            first = simulate_impacts(batch.pair, batch.v, **opts)  # compiles; timed again warm
+            start = time.perf_counter()
+            r = simulate_impacts(batch.pair, batch.v, **opts)
+            per = (time.perf_counter() - start) / batch.v.size
+            de, dt = batch.errors(r.e_n, r.contact_time)
+            rows.append(Row("diffrax " + solver, "batch", f"rtol={tol:g}", per, de, dt, float(np.mean(r.steps)),
+                            first.timing["compile"], batch.v.size))
+    return rows
+
+
+# --- what users write instead --------------------------------------------------------------------
+
+
+def _field(kappa):
+    def f(tau, y):
+        slope = branch.approach_slope(y[0], kappa)
+        return [y[1], -branch.force(y[0], kappa) * slope, slope]
+
+    return f
+
+
+def scipy_impact(kappa, v0, s_sep, method, tol):
+    """The same two solves as dynamics.integrator, written with scipy's solve_ivp and its events."""
+    f = _field(kappa)
+    turned = lambda tau, y: y[1]  # noqa: E731
+    turned.terminal, turned.direction = True, -1
+    loading = solve_ivp(f, (0.0, 1e3), [branch.point("contact", kappa), v0, 0.0], method=method, rtol=tol, atol=tol, events=turned)
+    separated = lambda tau, y: y[0] - s_sep  # noqa: E731
+    separated.terminal, separated.direction = True, -1
+    back = lambda tau, y: y[1]  # noqa: E731
+    back.terminal, back.direction = True, 1
+    y_max = loading.y_events[0][0]
+    unloading = solve_ivp(f, (0.0, 1e3), [y_max[0], 0.0, y_max[2]], method=method, rtol=tol, atol=tol, events=(separated, back))
+    y_end = unloading.y_events[0][0]
+    return -y_end[1] / v0, y_end[2], loading.t.size + unloading.t.size
+
+
+def scipy_rows(case: Case, methods, tolerances) -> list[Row]:
+    rows = []
+    for method in methods:
+        for tol in tolerances:
+            start = time.perf_counter()
+            out = [scipy_impact(k, v0, s, method, tol) for k, v0, s in zip(case.kappa, case.v0, case.s_sep)]
+            per = (time.perf_counter() - start) / case.v.size
+            e_n, t, steps = map(np.array, zip(*out))
+            de, dt = case.errors(e_n, t * case.T)
+            rows.append(Row(f"scipy {method}", "single", f"rtol={tol:g}", per, de, dt, float(steps.mean()), 0.0, case.v.size))
+    return rows
+
+
+def verlet_impact(kappa, v0, s_sep, dt):
+    """Fixed-step velocity Verlet in alpha, as DEM codes do: the force from alpha through the
+    contact radius (Newton on s⁴ − 2κs = α̃, warm-started), separation detected at a step end."""
+    alpha_s = branch.approach(s_sep, kappa)
+    alpha, v, s = 0.0, v0, branch.point("contact", kappa)
+    a = -branch.force(s, kappa)
+    steps = 0
+    while True:
+        v_half = v + 0.5 * dt * a
+        alpha += dt * v_half
+        steps += 1
+        if alpha <= alpha_s and v_half < 0.0:
+            return -v_half / v0, steps * dt, steps
+        for _ in range(50):
+            step = (s * (s * s * s - 2.0 * kappa) - alpha) / (4.0 * s * s * s - 2.0 * kappa)
+            s -= step
+            if abs(step) < 1e-15 * s:
+                break
+        a = -branch.force(s, kappa)
+        v = v_half + 0.5 * dt * a
+
+
+def verlet_rows(case: Case, steps_per_contact) -> list[Row]:
+    rows = []
+    for n in steps_per_contact:
+        start = time.perf_counter()
+        out = [verlet_impact(k, v0, s, tc / case.T[i] / n) for i, (k, v0, s, tc) in enumerate(zip(case.kappa, case.v0, case.s_sep, case.t_c))]
+        per = (time.perf_counter() - start) / case.v.size
+        e_n, _, steps = map(np.array, zip(*out))
+        de, _ = case.errors(e_n, case.t_c)
+        # its contact time is known only to a step (and the step was sized from the exact one): not reported
+        rows.append(Row("velocity Verlet", "single", f"{n} steps/contact", per, de, float("nan"), float(steps.mean()), 0.0, case.v.size))
+    return rows
+
+
+# --- the FMU ---------------------------------------------------------------------------------------
+
+
+def c_core_rows(case: Case, tolerances, repeat: int = 20) -> tuple[list[Row], str]:
+    """The FMU's C core, compiled with its driver fmu/bench/bench_core.c; ([], reason) if no compiler."""
+    from importlib import resources
+
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if not cc:
+        return [], "no C compiler"
+    src = Path(str(resources.files("fmu")))
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = Path(tmp) / "bench_core"
+        subprocess.run([cc, "-std=c99", "-O2", f"-I{src / 'src'}", str(src / "bench" / "bench_core.c"), str(src / "src" / "jkr_model.c"),
+                        "-o", str(exe), "-lm"], check=True, capture_output=True)
+        rows = []
+        speeds = np.tile(case.v, repeat)
+        for tol in tolerances:
+            stdin = f"{tol:.17g} 0 {speeds.size}\n" + "\n".join(f"{x:.17g}" for x in speeds)
+            out = subprocess.run([str(exe)], input=stdin, capture_output=True, text=True, check=True).stdout.split()
+            e_n = np.array(out[:-1], dtype=float)[: case.v.size]
+            de = float(np.max(np.abs(e_n - case.e_n)))
+            rows.append(Row("FMU C core", "C", f"rtol={tol:g}", float(out[-1]), de, float("nan"), impacts=speeds.size))
+    return rows, ""
+
+
+def fmpy_rows(case: Case, tolerances, count: int = 5) -> tuple[list[Row], str]:
+    try:
+        from fmpy import simulate_fmu
+
+        from fmu import build_fmu
+    except ImportError as exc:
+        return [], f"fmpy or the FMU builder is missing ({exc})"
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        path = str(build_fmu(Path(tmp) / "JKRImpact.fmu"))
+        for tol in tolerances:
+            e_n = []
+            start = time.perf_counter()
+            for x, tc in zip(case.v[:count], case.t_c[:count]):
+                r = simulate_fmu(path, start_values={"v0": x, "gap0": 0.0, "rtol": tol}, stop_time=1.5 * tc, output_interval=1.5 * tc)
+                e_n.append(r["e_n"][-1])
+            per = (time.perf_counter() - start) / count
+            de = float(np.max(np.abs(np.array(e_n) - case.e_n[:count])))
+            rows.append(Row("FMU via fmpy", "single", f"rtol={tol:g}", per, de, float("nan"), impacts=count))
+    return rows, ""
+
+
+def lammps_rows(case: Case) -> tuple[list[Row], str]:
+    try:
+        import lammps  # noqa: F401
+    except ImportError:
+        return [], "the lammps Python module is not installed (pip install \"lammps[mpi]\"): LAMMPS rows skipped"
+    return [], "lammps is importable, but its granular jkr driver is not written yet: LAMMPS rows skipped"
+
+
+def floor_rows(case: Case) -> list[Row]:
+    start = time.perf_counter()
+    jkr.restitution(case.pair, case.v)
+    closed = (time.perf_counter() - start) / case.v.size
+    start = time.perf_counter()
+    t = np.array([jkr.contact_time(case.pair, x) for x in case.v])
+    quad = (time.perf_counter() - start) / case.v.size
+    return [Row("closed form e_n (8.122)", "floor", "vectorised", closed, 0.0, float("nan"), impacts=case.v.size),
+            Row("contact-time quadrature", "floor", "scipy quad", quad, 0.0, float(np.max(np.abs(t / case.t_c - 1))), impacts=case.v.size)]
+
+
+# --- cost growth and the scene requests -------------------------------------------------------------
+
+
+def growth_rows(solver: str = "Dopri8", tol: float = 1e-12, quick: bool = False) -> dict[str, list[dict]]:
+    pair = default_pair()
+    vs = jkr.sticking_velocity(pair)
+    out = {"speed": [], "batch_size": [], "mixed": []}
+    n = 2048 if quick else 10_000  # homogeneous and mixed batches of the same size
+    for ratio in (0.5, 1.001, 1.1, 10.0, 1e2, 1e4, 1e6):
+        v = np.full(n, ratio * vs)
+        simulate_impacts(pair, v, solver=solver, rtol=tol, atol=tol)
+        start = time.perf_counter()
+        r = simulate_impacts(pair, v, solver=solver, rtol=tol, atol=tol)
+        out["speed"].append(dict(v_over_v_s=ratio, steps=float(r.steps.mean()), us_per_impact=1e6 * (time.perf_counter() - start) / v.size))
+    for n in (1, 10, 100, 1000, 10_000) + (() if quick else (100_000,)):
+        v = vs * np.geomspace(1.01, 100.0, n)
+        simulate_impacts(pair, v[: min(n, 512)], solver=solver, rtol=tol, atol=tol)
+        start = time.perf_counter()
+        simulate_impacts(pair, v, solver=solver, rtol=tol, atol=tol)
+        out["batch_size"].append(dict(batch=n, us_per_impact=1e6 * (time.perf_counter() - start) / n))
+    rng = np.random.default_rng(0)
+    mixed = vs * 10 ** rng.uniform(np.log10(1.001), 6.0, n)
+    start = time.perf_counter()
+    simulate_impacts(pair, mixed, solver=solver, rtol=tol, atol=tol)
+    t_mixed = (time.perf_counter() - start) / n
+    homogeneous = np.mean([row["us_per_impact"] for row in out["speed"][1:]])
+    out["mixed"].append(dict(batch=n, us_per_impact_mixed=1e6 * t_mixed, mean_us_per_impact_homogeneous=homogeneous))
+    return out
+
+
+def scene_costs() -> list[dict]:
+    """Wall time of the default scene by request (each run twice: cold, then warm)."""
+    from .runner import run_scene
+    from .scene import default_scene_text, parse_scene
+
+    rows = []
+    for requests in (["outcomes"], ["outcomes", "verification"], ["outcomes", "verification", "trajectories"],
+                     ["outcomes", "verification", "figures"]):
+        text = default_scene_text().replace('requests = ["outcomes", "verification", "figures"]', f"requests = {json.dumps(requests)}")
+        scene = parse_scene(text)
+        times = []
+        for _ in range(2):
+            with tempfile.TemporaryDirectory() as tmp:
+                start = time.perf_counter()
+                run_scene(scene, Path(tmp) / "out", progress=False)
+                times.append(time.perf_counter() - start)
+        rows.append(dict(requests="+".join(requests), first_s=times[0], second_s=times[1]))
+    return rows
+
+
+# --- the whole benchmark -------------------------------------------------------------------------
+
+
+def machine() -> dict[str, str]:
+    cpu = platform.processor()
+    try:
+        cpu = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    import jax
+    import scipy
+
+    return dict(cpu=cpu or "unknown", cores=str(os.cpu_count()), python=platform.python_version(), jax=jax.__version__,
+                numpy=np.__version__, scipy=scipy.__version__, jax_device=str(jax.devices()[0]))
+
+
+def run_benchmark(out: str | Path = "benchmark", quick: bool = False) -> dict:
+    out = Path(out)
+    single, batch = make_case(8 if quick else 20), make_case(512 if quick else 10_000)
+    tolerances = (1e-6, 1e-9, 1e-12) if quick else TOLERANCES
+    notes = []
+    rows = diffrax_rows(single, batch, ("Dopri8",) if quick else ("Tsit5", "Dopri5", "Dopri8"), tolerances)
+    rows += scipy_rows(single, ("DOP853",) if quick else ("RK45", "DOP853", "LSODA"), tolerances)
+    rows += verlet_rows(single, (100, 1000) if quick else (100, 1000, 10_000))
+    for produce in (lambda: c_core_rows(single, tolerances), lambda: fmpy_rows(single, (1e-12,) if quick else (1e-8, 1e-12)),
+                    lambda: lammps_rows(single)):
+        more, note = produce()
+        rows += more
+        if note:
+            notes.append(note)
+    rows += floor_rows(single)
+    report = dict(machine=machine(), rows=[asdict(r) for r in rows], targets=targets(rows), notes=notes,
+                  growth=growth_rows(quick=quick), scenes=[] if quick else scene_costs())
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "benchmark.json").write_text(json.dumps(report, indent=1, default=float))
+    (out / "benchmark.md").write_text(markdown(report))
+    figure(rows, out / "benchmark.png")
+    return report
+
+
+def _best(rows, method, mode, limit):
+    """Fastest row of method/mode whose error is within limit (None if none is)."""
+    fits = [r for r in rows if r.method == method and r.mode == mode and r.max_de_n <= limit]
+    return min(fits, key=lambda r: r.seconds_per_impact) if fits else None
+
+
+def targets(rows: list[Row]) -> list[dict]:
+    """The issue's figures to reach, measured in this run."""
+    out = []
+
+    def ratio(name, fast, slow, goal, limit=1e-8):
+        a, b = _best(rows, *fast, limit), _best(rows, *slow, limit)
+        value = b.seconds_per_impact / a.seconds_per_impact if a and b else float("nan")
+        why = "" if a and b else f"no {('fast' if not a else 'reference')} row reaches |de_n| <= {limit:g}"
+        out.append(dict(target=name, goal=goal, measured=value, met=bool(value >= goal), note=why,
+                        fast=a.setting if a else None, slow=b.setting if b else None))
+
+    ratio("single impact vs scipy DOP853 (|de_n| <= 1e-8)", ("diffrax Dopri8", "single"), ("scipy DOP853", "single"), 50)
+    ratio("batch per impact vs scipy DOP853 one by one", ("diffrax Dopri8", "batch"), ("scipy DOP853", "single"), 200)
+    verlet = [r for r in rows if r.method == "velocity Verlet"]
+    batch = _best(rows, "diffrax Dopri8", "batch", 1e-8)
+    if verlet and batch:
+        best = min(verlet, key=lambda r: r.max_de_n)
+        value = best.seconds_per_impact / batch.seconds_per_impact
+        out.append(dict(target="batch per impact vs velocity Verlet (its most accurate row)", goal=1000, measured=value,
+                        met=bool(value >= 1000), note=f"Verlet reaches only |de_n| = {best.max_de_n:.1e}", fast=batch.setting, slow=best.setting))
+    b9 = _best(rows, "diffrax Dopri8", "batch", 1e-9)
+    if b9:
+        out.append(dict(target="batch cost per impact at |de_n| <= 1e-9 [us]", goal=20.0, measured=1e6 * b9.seconds_per_impact,
+                        met=bool(1e6 * b9.seconds_per_impact <= 20.0), note=b9.setting, fast=b9.setting, slow=None))
+    c9 = _best(rows, "FMU C core", "C", 1e-9)
+    if c9:
+        out.append(dict(target="FMU C core, one collision at |de_n| <= 1e-9 [us]", goal=20.0, measured=1e6 * c9.seconds_per_impact,
+                        met=bool(1e6 * c9.seconds_per_impact <= 20.0), note=c9.setting, fast=c9.setting, slow=None))
+    return out
+
+
+def markdown(report: dict) -> str:
+    m = report["machine"]
+    lines = [f"Machine: {m['cpu']}, {m['cores']} cores; Python {m['python']}, JAX {m['jax']} ({m['jax_device']}), "
+             f"NumPy {m['numpy']}, SciPy {m['scipy']}.", "",
+             "| method | mode | setting | time per impact | max \\|Δe_n\\| | max \\|Δt_c\\|/t_c | steps | compile [s] | impacts |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in report["rows"]:
+        dt = "" if math.isnan(r["max_dt_c"]) else f"{r['max_dt_c']:.1e}"
+        steps = "" if math.isnan(r["steps"]) else f"{r['steps']:.0f}"
+        lines.append(f"| {r['method']} | {r['mode']} | {r['setting']} | {_duration(r['seconds_per_impact'])} | {r['max_de_n']:.1e} | {dt} | "
+                     f"{steps} | {r['compile_seconds']:.1f} | {r['impacts']} |")
+    lines += ["", "| target | goal | measured | met | note |", "|---|---|---|---|---|"]
+    for t in report["targets"]:
+        lines.append(f"| {t['target']} | {t['goal']:g} | {t['measured']:.3g} | {'yes' if t['met'] else '**no**'} | {t['note']} |")
+    g = report["growth"]
+    lines += ["", f"Cost against impact speed (Dopri8, rtol 1e-12, homogeneous batches of {g['mixed'][0]['batch']}):", "",
+              "| v/v_s | mean steps | time per impact |", "|---|---|---|"]
+    lines += [f"| {r['v_over_v_s']:g} | {r['steps']:.0f} | {r['us_per_impact']:.1f} µs |" for r in g["speed"]]
+    lines += ["", "Cost against batch size:", "", "| impacts | time per impact |", "|---|---|"]
+    lines += [f"| {r['batch']} | {r['us_per_impact']:.1f} µs |" for r in g["batch_size"]]
+    for r in g["mixed"]:
+        lines += ["", f"A mixed batch of {r['batch']} impacts (v/v_s from 1.001 to 1e6, random order): "
+                      f"{r['us_per_impact_mixed']:.1f} µs per impact, against {r['mean_us_per_impact_homogeneous']:.1f} µs "
+                      "on average over the homogeneous batches above."]
+    if report["scenes"]:
+        lines += ["", "The default scene by request (wall time of run_scene, first run then second):", "",
+                  "| requests | first | second |", "|---|---|---|"]
+        lines += [f"| {r['requests']} | {r['first_s']:.2f} s | {r['second_s']:.2f} s |" for r in report["scenes"]]
+    if report["notes"]:
+        lines += [""] + [f"Note: {n}" for n in report["notes"]]
+    return "\n".join(lines) + "\n"
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds * 1e6:.1f} µs" if seconds < 1e-3 else f"{seconds * 1e3:.2f} ms" if seconds < 1 else f"{seconds:.2f} s"
+
+
+def figure(rows: list[Row], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    groups = {}
+    for r in rows:
+        if r.mode != "floor":
+            groups.setdefault(f"{r.method} ({r.mode})", []).append(r)
+    for label, group in groups.items():
+        group = sorted(group, key=lambda r: r.max_de_n)
+        ax.loglog([max(r.max_de_n, 1e-16) for r in group], [r.seconds_per_impact for r in group], "o-", ms=4, label=label)
+    for r in rows:
+        if r.mode == "floor":
+            ax.axhline(r.seconds_per_impact, color="0.5", ls=":", lw=1)
+            ax.annotate(r.method, (1e-15, r.seconds_per_impact), fontsize=7, va="bottom")
+    ax.set(xlabel="max |e_n − closed form|", ylabel="run time per impact [s]", title="Work–precision, default pair, v/v_s 1.01–100")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
