@@ -35,8 +35,8 @@ returns to alpha = 0.
 
 Event location. Each solve stops at the end of the first step on which its event condition holds;
 the event itself is then found by Newton's method on the condition c(y(h)) = 0, where y(h) is one
-solver step of length h (negative, at most that last step) from that step-end state, and dc/dτ
-comes from the vector field. Every reported event state is thus a solver step, with a step's
+solver step of length h from that step-end state, h kept inside the last step (bisecting when
+Newton would leave it), and dc/dτ comes from the vector field. Every reported event state is thus a solver step, with a step's
 accuracy. (Root finding on the dense interpolant, diffrax's default, was measured to leave energy
 errors up to ~100x larger than the steps themselves: the interpolants are of lower order.)
 """
@@ -85,6 +85,12 @@ def _vector_field(tau, y, kappa):
     return (v, -branch.force(s, kappa) * slope, slope)
 
 
+#: Largest solver step in tau. The state is scaled so that a contact lasts a tau of order one, so
+#: at useful tolerances steps are far shorter; the bound only matters at loose ones, where it keeps
+#: the event inside a known bracket, the last step.
+MAX_STEP = 0.5
+
+
 def _solve_phase(y0, kappa, conditions, settings: Settings):
     """Integrate from y0 until the first step end where one of the Boolean ``conditions`` holds."""
     return diffrax.diffeqsolve(
@@ -95,7 +101,7 @@ def _solve_phase(y0, kappa, conditions, settings: Settings):
         dt0=None,
         y0=y0,
         args=kappa,
-        stepsize_controller=diffrax.PIDController(rtol=settings.rtol, atol=settings.atol),
+        stepsize_controller=diffrax.PIDController(rtol=settings.rtol, atol=settings.atol, dtmax=MAX_STEP),
         event=diffrax.Event(conditions),
         max_steps=settings.max_steps,
         saveat=diffrax.SaveAt(t1=True, dense=settings.samples > 0),
@@ -103,24 +109,44 @@ def _solve_phase(y0, kappa, conditions, settings: Settings):
     )
 
 
-def _locate(y_base, kappa, residual, rate, settings: Settings, guess=None, iterations: int = 4):
-    """Newton's method for the step h with residual(step(y_base, h)) = 0; returns (h, state).
+def _final(sol):
+    return jax.tree.map(lambda x: x[-1], sol.ys)
 
-    ``rate(y)`` is d(residual)/dτ from the vector field; ``guess`` defaults to the linear one.
-    A fixed iteration count keeps the function branch-free under vmap; convergence is quadratic."""
+
+def _last_step_bound(sol):
+    """A lower bound on h for the event in the last step: no step is longer than MAX_STEP, and none
+    reaches back before the start of the solve."""
+    return -jnp.minimum(MAX_STEP, sol.ts[-1])
+
+
+def _locate(y_base, kappa, residual, rate, settings: Settings, lower, guess=None, iterations: int = 4):
+    """The step h in [lower, 0] with residual(step(y_base, h)) = 0; returns (h, state).
+
+    Newton's method with the derivative ``rate`` (d residual/dτ from the vector field), kept inside
+    a bracket that each evaluation narrows, bisecting whenever Newton would leave it: a solver step
+    that overshoots the event by far (loose tolerances) cannot send it astray. A fixed iteration
+    count keeps the function branch-free under vmap; from the linear guess it converges
+    quadratically."""
     term, solver = diffrax.ODETerm(_vector_field), SOLVERS[settings.solver]()
     solver_state = solver.init(term, 0.0, 1.0, y_base, kappa)
 
     def step(h):
         return solver.step(term, 0.0, h, y_base, kappa, solver_state, made_jump=False)[0]
 
-    def newton_step(y):  # guarded: a located quantity that goes unused may have a zero rate
+    def newton(h, y):
         r = rate(y)
-        return residual(y) / jnp.where(r == 0.0, 1.0, r)
+        return h - residual(y) / jnp.where(r == 0.0, 1.0, r)
 
-    h = -newton_step(y_base) if guess is None else guess
+    lo, hi = lower, jnp.zeros_like(lower)
+    g_hi = residual(y_base)
+    h = jnp.clip(newton(hi, y_base) if guess is None else guess, lo, hi)
     for _ in range(iterations):
-        h = h - newton_step(step(h))
+        y = step(h)
+        g = residual(y)
+        like_hi = jnp.sign(g) == jnp.sign(g_hi)
+        hi, g_hi, lo = jnp.where(like_hi, h, hi), jnp.where(like_hi, g, g_hi), jnp.where(like_hi, lo, h)
+        candidate = newton(h, y)
+        h = jnp.where((candidate >= lo) & (candidate <= hi), candidate, 0.5 * (lo + hi))  # converged: stays put
     return h, step(h)
 
 
@@ -144,14 +170,14 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
     force_rate = partial(_force_rate, kappa=kappa)
 
     loading = _solve_phase(y0, kappa, turned_back, settings)
-    h1, y_max = _locate(_final(loading), kappa, velocity, force_rate, settings)
+    h1, y_max = _locate(_final(loading), kappa, velocity, force_rate, settings, _last_step_bound(loading))
     # The turning point is v = 0 by definition; zeroing the rounding residue (~1e-16) matters
     # because diffrax ends a solve at once when a Boolean event already holds at its start.
     y_max = (y_max[0], jnp.zeros_like(y_max[1]), y_max[2])
 
     unloading = _solve_phase(y_max, kappa, (separated, turned_in_tension), settings)
-    base = _final(unloading)
-    h_turn, y_turn = _locate(base, kappa, velocity, force_rate, settings)
+    base, lower = _final(unloading), _last_step_bound(unloading)
+    h_turn, y_turn = _locate(base, kappa, velocity, force_rate, settings, lower)
     hidden = unloading.event_mask[1] & (y_turn[0] < s_sep)  # passed s_sep and turned in one step
     did_separate = unloading.event_mask[0] | hidden
     # Separation, found forwards from the step end, or backwards from the turning point.
@@ -160,7 +186,8 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
     back = -jnp.sqrt(2.0 * jnp.maximum(s_sep - y_turn[0], 0.0) / curvature)
     residual = lambda y: y[0] - s_sep  # noqa: E731
     linear = -residual(base) / jnp.where(base[1] == 0.0, -1.0, base[1])
-    h_sep, y_sep = _locate(sep_base, kappa, residual, velocity, settings, guess=jnp.where(hidden, back, linear))
+    h_sep, y_sep = _locate(sep_base, kappa, residual, velocity, settings, jnp.where(hidden, lower - h_turn, lower),
+                           guess=jnp.where(hidden, back, linear))
     h_sep = h_sep + jnp.where(hidden, h_turn, 0.0)
     y_end = jax.tree.map(partial(jnp.where, did_separate), y_sep, y_turn)
 
@@ -182,10 +209,6 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
         steps=loading.stats["num_accepted_steps"] + unloading.stats["num_accepted_steps"],
         samples=samples,
     )
-
-
-def _final(sol):
-    return jax.tree.map(lambda x: x[-1], sol.ys)
 
 
 @partial(jax.jit, static_argnames=("settings",))

@@ -1,12 +1,16 @@
 """Invariants, checked on pairs drawn by hypothesis across the documented parameter range."""
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from dynamics import jkr
 from dynamics.bodies import Material, Pair, Sphere, Wall
 from dynamics.impact import simulate_impacts
+
+# drawn pairs may lie in the DMT regime; the invariants hold there too, so the warning is noise here
+pytestmark = pytest.mark.filterwarnings("ignore::dynamics.regime.DMTRegimeWarning")
 
 log_uniform = lambda lo, hi: st.floats(np.log10(lo), np.log10(hi)).map(lambda x: 10.0**x)  # noqa: E731
 
