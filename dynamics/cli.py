@@ -21,14 +21,18 @@ DEFAULT_OUT = "jkr-impact-output"
 
 
 def _enable_compilation_cache() -> None:
-    """Persist compiled programs across runs, so a second run skips compilation."""
+    """Persist traced and compiled programs across runs, so a second run neither traces nor
+    compiles: JAX's compilation cache, and the exported programs of dynamics.impact beside it."""
     import jax
 
-    cache = os.environ.get("JKR_IMPACT_CACHE", str(Path.home() / ".cache" / "jkr-impact" / "jax"))
+    from . import impact
+
+    cache = os.environ.get("JKR_IMPACT_CACHE", str(Path.home() / ".cache" / "jkr-impact"))
     if cache:
-        jax.config.update("jax_compilation_cache_dir", cache)
+        jax.config.update("jax_compilation_cache_dir", str(Path(cache) / "xla"))
         jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
         jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+        impact.PROGRAM_CACHE = Path(cache) / "programs"
 
 
 def _parser() -> argparse.ArgumentParser:

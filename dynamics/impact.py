@@ -19,11 +19,13 @@ from __future__ import annotations
 
 import concurrent.futures
 import functools
+import hashlib
 import os
 import time
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -32,7 +34,7 @@ import numpy as np
 from . import branch, jkr, regime
 from . import validation as check
 from .bodies import Pair
-from .integrator import SOLVERS, Settings, contact_batch, free_oscillation
+from .integrator import SOLVERS, ContactSolution, Settings, contact_batch, free_oscillation
 from .scaling import impact_scales
 
 #: The accurate setting: |e_n − closed form| ≤ 1e-9 over the documented range (docs/numerics.md).
@@ -252,14 +254,45 @@ def _settings(solver, rtol, atol, max_steps, samples) -> Settings:
     return Settings(solver=solver, rtol=rtol, atol=atol, max_steps=max_steps, samples=samples)
 
 
+#: Folder for exported (traced and lowered) programs, or None: tracing the solver costs seconds,
+#: so the CLI keeps them on disk next to JAX's compilation cache (see dynamics.cli).
+PROGRAM_CACHE: Path | None = None
+
+
 @functools.cache
 def _executable(width: int, settings: Settings):
     """The contact batch compiled ahead of time for ``width`` impacts, and its compile seconds.
-    (With the persistent compilation cache on, "compiling" may be a load from disk.)"""
+
+    With PROGRAM_CACHE set, the traced program is stored there (jax.export) and read back on later
+    runs, which then skip tracing; with JAX's persistent cache on, compiling becomes a load too."""
     spec = jax.ShapeDtypeStruct((width,), jnp.float64)
     start = time.perf_counter()
-    executable = contact_batch.lower(spec, spec, spec, settings).compile()
+    if PROGRAM_CACHE is None:
+        executable = contact_batch.lower(spec, spec, spec, settings).compile()
+    else:
+        program = _exported_program(width, settings, spec)
+        compiled = jax.jit(program.call).lower(spec, spec, spec).compile()
+        executable = lambda *args: ContactSolution(*compiled(*args))  # noqa: E731
     return executable, time.perf_counter() - start
+
+
+def _exported_program(width: int, settings: Settings, spec):
+    from jax import export
+
+    source = b"".join(Path(__file__).with_name(name).read_bytes() for name in ("integrator.py", "branch.py"))
+    key = hashlib.sha256(repr((jax.__version__, width, settings)).encode() + source).hexdigest()[:32]
+    path = PROGRAM_CACHE / f"contact-{key}.jaxexport"
+    if path.exists():
+        try:
+            return export.deserialize(bytearray(path.read_bytes()))
+        except Exception:  # a damaged or foreign file: trace again and replace it
+            pass
+    program = export.export(jax.jit(lambda k, v, s: tuple(contact_batch(k, v, s, settings))))(spec, spec, spec)
+    PROGRAM_CACHE.mkdir(parents=True, exist_ok=True)
+    partial_path = path.with_suffix(f".{os.getpid()}.tmp")
+    partial_path.write_bytes(program.serialize())
+    os.replace(partial_path, path)
+    return program
 
 
 def _run_chunked(kappa, v0, s_sep, settings: Settings, progress: bool, timing: dict) -> dict[str, np.ndarray]:

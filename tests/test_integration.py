@@ -178,3 +178,22 @@ def test_bad_arguments_are_rejected_before_any_work(silica_pair, kwargs, field):
 def test_bad_batch_velocity_is_named_by_index(silica_pair):
     with pytest.raises(InputError, match=r"v_impact\[2\]"):
         simulate_impacts(silica_pair, [0.1, 0.2, -0.3])
+
+
+def test_exported_programs_on_disk_give_the_same_numbers(silica_pair, tmp_path, monkeypatch):
+    """The CLI's cache of traced programs (jax.export): written once, read back, same results."""
+    from dynamics import impact
+
+    v = jkr.sticking_velocity(silica_pair) * np.array([0.8, 1.5, 40.0])
+    direct = simulate_impacts(silica_pair, v)
+    monkeypatch.setattr(impact, "PROGRAM_CACHE", tmp_path)
+    impact._executable.cache_clear()
+    try:
+        written = simulate_impacts(silica_pair, v)
+        assert len(list(tmp_path.glob("contact-*.jaxexport"))) == 1
+        impact._executable.cache_clear()
+        read_back = simulate_impacts(silica_pair, v)
+    finally:
+        impact._executable.cache_clear()
+    for r in (written, read_back):
+        assert np.array_equal(r.e_n, direct.e_n) and np.array_equal(r.contact_time, direct.contact_time)
