@@ -268,12 +268,12 @@ def growth_rows(solver: str = "Dopri8", tol: float = 1e-12, quick: bool = False)
         start = time.perf_counter()
         r = simulate_impacts(pair, v, solver=solver, rtol=tol, atol=tol)
         out["speed"].append(dict(v_over_v_s=ratio, steps=float(r.steps.mean()), us_per_impact=1e6 * (time.perf_counter() - start) / v.size))
-    for n in (1, 10, 100, 1000, 10_000) + (() if quick else (100_000,)):
-        v = vs * np.geomspace(1.01, 100.0, n)
-        simulate_impacts(pair, v[: min(n, 512)], solver=solver, rtol=tol, atol=tol)
+    for size in (1, 10, 100, 1000, 10_000) + (() if quick else (100_000,)):
+        v = vs * np.geomspace(1.01, 100.0, size)
+        simulate_impacts(pair, v[: min(size, 512)], solver=solver, rtol=tol, atol=tol)
         start = time.perf_counter()
         simulate_impacts(pair, v, solver=solver, rtol=tol, atol=tol)
-        out["batch_size"].append(dict(batch=n, us_per_impact=1e6 * (time.perf_counter() - start) / n))
+        out["batch_size"].append(dict(batch=size, us_per_impact=1e6 * (time.perf_counter() - start) / size))
     rng = np.random.default_rng(0)
     mixed = vs * 10 ** rng.uniform(np.log10(1.001), 6.0, n)
     start = time.perf_counter()
@@ -285,20 +285,25 @@ def growth_rows(solver: str = "Dopri8", tol: float = 1e-12, quick: bool = False)
 
 
 def scene_costs() -> list[dict]:
-    """Wall time of the default scene by request (each run twice: cold, then warm)."""
-    from .runner import run_scene
-    from .scene import default_scene_text, parse_scene
+    """Wall time of ``jkr-impact run`` on the default scene by request, each in a fresh process:
+    first with an empty cache (as on a fresh install), then again with the cache it left."""
+    import sys
+
+    from .scene import default_scene_text
 
     rows = []
     for requests in (["outcomes"], ["outcomes", "verification"], ["outcomes", "verification", "trajectories"],
                      ["outcomes", "verification", "figures"]):
         text = default_scene_text().replace('requests = ["outcomes", "verification", "figures"]', f"requests = {json.dumps(requests)}")
-        scene = parse_scene(text)
-        times = []
-        for _ in range(2):
-            with tempfile.TemporaryDirectory() as tmp:
+        with tempfile.TemporaryDirectory() as tmp:
+            scene = Path(tmp) / "scene.toml"
+            scene.write_text(text)
+            env = {**os.environ, "JKR_IMPACT_CACHE": str(Path(tmp) / "cache")}
+            times = []
+            for _ in range(2):
                 start = time.perf_counter()
-                run_scene(scene, Path(tmp) / "out", progress=False)
+                subprocess.run([sys.executable, "-m", "dynamics", "run", str(scene), "--out", str(Path(tmp) / "out")], env=env,
+                               check=True, capture_output=True)
                 times.append(time.perf_counter() - start)
         rows.append(dict(requests="+".join(requests), first_s=times[0], second_s=times[1]))
     return rows
@@ -406,8 +411,9 @@ def markdown(report: dict) -> str:
                       f"{r['us_per_impact_mixed']:.1f} µs per impact, against {r['mean_us_per_impact_homogeneous']:.1f} µs "
                       "on average over the homogeneous batches above."]
     if report["scenes"]:
-        lines += ["", "The default scene by request (wall time of run_scene, first run then second):", "",
-                  "| requests | first | second |", "|---|---|---|"]
+        lines += ["", "The default scene by request: wall time of `jkr-impact run` in a fresh process, with an empty cache "
+                      "(as on a fresh install) and then with the cache the first run left:", "",
+                  "| requests | first (empty cache) | second |", "|---|---|---|"]
         lines += [f"| {r['requests']} | {r['first_s']:.2f} s | {r['second_s']:.2f} s |" for r in report["scenes"]]
     if report["notes"]:
         lines += [""] + [f"Note: {n}" for n in report["notes"]]
@@ -424,19 +430,23 @@ def figure(rows: list[Row], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    fig, ax = plt.subplots(figsize=(8.0, 6.0))
     groups = {}
     for r in rows:
         if r.mode != "floor":
-            groups.setdefault(f"{r.method} ({r.mode})", []).append(r)
-    for label, group in groups.items():
+            groups.setdefault((r.method, r.mode), []).append(r)
+    colors = plt.get_cmap("tab20").colors
+    for i, ((method, mode), group) in enumerate(groups.items()):
         group = sorted(group, key=lambda r: r.max_de_n)
-        ax.loglog([max(r.max_de_n, 1e-16) for r in group], [r.seconds_per_impact for r in group], "o-", ms=4, label=label)
+        style = "--" if mode == "single" else "-"
+        ax.loglog([max(r.max_de_n, 1e-16) for r in group], [r.seconds_per_impact for r in group], style, marker="os^vD<>"[i % 7],
+                  ms=4, color=colors[(2 * i) % 20 if i < 10 else (2 * i + 1) % 20], label=f"{method} ({mode})")
     for r in rows:
         if r.mode == "floor":
             ax.axhline(r.seconds_per_impact, color="0.5", ls=":", lw=1)
             ax.annotate(r.method, (1e-15, r.seconds_per_impact), fontsize=7, va="bottom")
-    ax.set(xlabel="max |e_n − closed form|", ylabel="run time per impact [s]", title="Work–precision, default pair, v/v_s 1.01–100")
+    ax.set(xlabel="max |e_n − closed form|", ylabel="run time per impact [s]",
+           title="Work–precision, default pair, v/v_s 1.01–100 (dashed: one call per impact)")
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
