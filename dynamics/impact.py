@@ -201,7 +201,11 @@ def simulate_impacts(
     if not jax.config.jax_enable_x64:
         raise RuntimeError("jax_enable_x64 was switched off after importing dynamics; this solver runs in float64 only")
 
-    R, E, m, gamma = (np.array([getattr(p, name) for p in pair_list]) for name in ("R_eff", "E_eff", "m_eff", "gamma"))
+    # the pairs' properties once per distinct pair (a sweep of one pair has one), then per impact
+    distinct = {id(p): p for p in pair_list}
+    slot = {key: i for i, key in enumerate(distinct)}
+    which = np.array([slot[id(p)] for p in pair_list])
+    R, E, m, gamma = (np.array([getattr(p, name) for p in distinct.values()])[which] for name in ("R_eff", "E_eff", "m_eff", "gamma"))
     sc = impact_scales(R, E, m, gamma, v)
     s_sep = branch.point(separation, sc.kappa)
     timing = {"compile": 0.0, "run": 0.0}
@@ -212,9 +216,8 @@ def simulate_impacts(
             f"the solver failed for {bad.size} of {v.size} impacts (first: index {bad[0]}, v_impact = {v[bad[0]]:.6g} m/s, "
             f"{pair_list[bad[0]]}); raise max_steps (now {max_steps}) or loosen rtol/atol"
         )
-    per_pair = {id(p): (regime.transition_parameter(p), regime.regime(p)) for p in pair_list}  # once per distinct pair
-    zeta = np.array([per_pair[id(p)][0] for p in pair_list])
-    regimes = np.array([per_pair[id(p)][1] for p in pair_list])
+    zeta = np.array([regime.transition_parameter(p) for p in distinct.values()])[which]
+    regimes = np.array([regime.regime(p) for p in distinct.values()])[which]
     if np.any(regimes == "DMT"):
         i = int(np.flatnonzero(regimes == "DMT")[0])
         warnings.warn(f"{np.sum(regimes == 'DMT')} of {len(pair_list)} pairs are in the DMT regime (first: index {i}, "
@@ -305,8 +308,8 @@ def _run_chunked(kappa, v0, s_sep, settings: Settings, progress: bool, timing: d
     order = np.lexsort((v0, kappa))
     chunks = [order[lo:lo + CHUNK] for lo in range(0, n, CHUNK)]
     executables = []
-    for idx in chunks:
-        width = 1 << (idx.size - 1).bit_length()
+    for idx in chunks:  # one width for all chunks of a long sweep: its length never forces a compile
+        width = CHUNK if len(chunks) > 1 else 1 << (idx.size - 1).bit_length()
         compiled = _executable.cache_info().currsize
         executable, seconds = _executable(width, settings)
         if _executable.cache_info().currsize > compiled:
