@@ -64,18 +64,18 @@ def platform_folder(fmi_version: int) -> str:
     return f"{machine}-{system if system != 'win' else 'windows'}"
 
 
-def _xml_common(experiment: bool = True) -> dict[str, str]:
-    """XML fragments that both model descriptions share."""
+def _shared_elements() -> str:
+    """The elements both model descriptions have in common: units, log categories, experiment."""
 
     def unit(name: str, base: dict[str, int]) -> str:
         exponents = " ".join(f'{k}="{e}"' for k, e in base.items())
         return f"    <Unit name={quoteattr(name)}><BaseUnit {exponents}/></Unit>"
 
-    return dict(
-        units="\n".join(unit(name, base) for name, base in UNITS.items()),
-        categories="\n".join(f'    <Category name="{n}" description={quoteattr(d)}/>' for n, d in LOG_CATEGORIES),
-        experiment=" ".join(f'{k}="{v!r}"' for k, v in DEFAULT_EXPERIMENT.items()),
-    )
+    units = "\n".join(unit(name, base) for name, base in UNITS.items())
+    categories = "\n".join(f'    <Category name="{n}" description={quoteattr(d)}/>' for n, d in LOG_CATEGORIES)
+    experiment = " ".join(f'{k}="{v!r}"' for k, v in DEFAULT_EXPERIMENT.items())
+    return (f"  <UnitDefinitions>\n{units}\n  </UnitDefinitions>\n  <LogCategories>\n{categories}\n  </LogCategories>\n"
+            f"  <DefaultExperiment {experiment}/>")
 
 
 def _variability(v) -> str:
@@ -107,10 +107,10 @@ def model_guid() -> str:
 
 def model_description(guid: str, fmi_version: int = 2) -> str:
     """modelDescription.xml for FMI 2.0 or 3.0 Co-Simulation, from the variable table."""
-    return (_model_description_2 if fmi_version == 2 else _model_description_3)(guid, **_xml_common())
+    return (_model_description_2 if fmi_version == 2 else _model_description_3)(guid, _shared_elements())
 
 
-def _model_description_2(guid: str, units: str, categories: str, experiment: str) -> str:
+def _model_description_2(guid: str, shared: str) -> str:
     index = {v.name: i for i, v in enumerate(VARIABLES, start=1)}
     variables = "\n".join(
         f'    <ScalarVariable name="{v.name}" valueReference="{v.vr}" causality="{v.causality}" variability="{_variability(v)}"'
@@ -129,13 +129,7 @@ def _model_description_2(guid: str, units: str, categories: str, experiment: str
 {files}
     </SourceFiles>
   </CoSimulation>
-  <UnitDefinitions>
-{units}
-  </UnitDefinitions>
-  <LogCategories>
-{categories}
-  </LogCategories>
-  <DefaultExperiment {experiment}/>
+{shared}
   <ModelVariables>
 {variables}
   </ModelVariables>
@@ -154,7 +148,7 @@ def _model_description_2(guid: str, units: str, categories: str, experiment: str
 _TYPE3 = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
 
 
-def _model_description_3(guid: str, units: str, categories: str, experiment: str) -> str:
+def _model_description_3(guid: str, shared: str) -> str:
     time = '    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s"/>\n'
     variables = time + "\n".join(
         f'    <{_TYPE3[v.type]} name="{v.name}" valueReference="{v.vr}" causality="{v.causality}" variability="{_variability(v)}"'
@@ -169,13 +163,7 @@ def _model_description_3(guid: str, units: str, categories: str, experiment: str
     canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false"
     hasEventMode="true" mightReturnEarlyFromDoStep="true" canReturnEarlyAfterIntermediateUpdate="false"
     providesIntermediateUpdate="false"/>
-  <UnitDefinitions>
-{units}
-  </UnitDefinitions>
-  <LogCategories>
-{categories}
-  </LogCategories>
-  <DefaultExperiment {experiment}/>
+{shared}
   <ModelVariables>
 {variables}
   </ModelVariables>
