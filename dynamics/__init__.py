@@ -35,5 +35,5 @@ __all__ = [
     "force", "approach", "contact_radius", "pressure", "work_of_separation", "sticking_velocity",
     "restitution", "contact_time", "impact_outcomes", "simulate_impact", "simulate_impacts",
     "ImpactResult", "Trajectory", "IntegrationError", "Scene", "SceneError", "load_scene",
-    "parse_scene", "InputError",
+    "parse_scene", "InputError", "hamaker", "materials", "oblique", "regime",
 ]

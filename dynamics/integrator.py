@@ -30,14 +30,14 @@ one step, which then ends with v > 0 and s > s_c as if the pair had stuck. So th
 always located, and if it lies below s_sep the pair did separate: the crossing is then found
 backwards from the turning point, on the approaching side of the parabola s(τ) around it. (An
 event on alpha = 0 on the way out would have the same weakness, with no such repair: a slow
-impact dips below alpha = 0 by very little.) A Hertz pair (kappa = 0) has s_sep = s_contact = 0 and separates where it
-returns to alpha = 0.
+impact dips below alpha = 0 by very little.) A Hertz pair (kappa = 0) has s_sep = s_contact = 0
+and separates where it returns to alpha = 0.
 
 Event location. Each solve stops at the end of the first step on which its event condition holds;
 the event itself is then found by Newton's method on the condition c(y(h)) = 0, where y(h) is one
 solver step of length h from that step-end state, h kept inside the last step (bisecting when
-Newton would leave it), and dc/dτ comes from the vector field. Every reported event state is thus a solver step, with a step's
-accuracy. (Root finding on the dense interpolant, diffrax's default, was measured to leave energy
+Newton would leave it), and dc/dτ comes from the vector field. Every reported event state is thus a
+solver step, with a step's accuracy. (Root finding on the dense interpolant, diffrax's default, was measured to leave energy
 errors up to ~100x larger than the steps themselves: the interpolants are of lower order.)
 """
 

@@ -14,7 +14,7 @@ from dynamics.impact import IntegrationError, simulate_impact, simulate_impacts
 from dynamics.regime import DMTRegimeWarning
 from dynamics.validation import InputError
 
-from .conftest import SILICA, STEEL
+from .conftest import STEEL
 
 RULES = ("alpha_s", "pull_off")
 
