@@ -38,6 +38,8 @@ from .impact import simulate_impact, simulate_impacts
 from .scaling import impact_scales
 
 TOLERANCES = (1e-4, 1e-6, 1e-8, 1e-10, 1e-11, 1e-12)
+#: The C core costs microseconds a run, so it gets a finer grid of tolerances.
+C_TOLERANCES = (1e-4, 1e-6, 1e-8, 1e-9, 3e-10, 1e-10, 1e-11, 1e-12)
 
 
 @dataclass
@@ -333,7 +335,7 @@ def run_benchmark(out: str | Path = "benchmark", quick: bool = False) -> dict:
     rows = diffrax_rows(single, batch, ("Dopri8",) if quick else ("Tsit5", "Dopri5", "Dopri8"), tolerances)
     rows += scipy_rows(single, ("DOP853",) if quick else ("RK45", "DOP853", "LSODA"), tolerances)
     rows += verlet_rows(single, (100, 1000) if quick else (100, 1000, 10_000))
-    for produce in (lambda: c_core_rows(single, tolerances), lambda: fmpy_rows(single, (1e-12,) if quick else (1e-8, 1e-12)),
+    for produce in (lambda: c_core_rows(single, tolerances if quick else C_TOLERANCES), lambda: fmpy_rows(single, (1e-12,) if quick else (1e-8, 1e-12)),
                     lambda: lammps_rows(single)):
         more, note = produce()
         rows += more

@@ -139,7 +139,7 @@ typedef struct { double y[3]; } Vec;
 
 static Vec field(const JKRModel *m, Vec y) {
     double k = m->sc.kappa, slope = branch_slope(y.y[0], k);
-    Vec d = {{y.y[1], (m->st.F_ext / m->sc.F0 - branch_force(y.y[0], k)) * slope, slope}};
+    Vec d = {{y.y[1], (m->st.f_ext - branch_force(y.y[0], k)) * slope, slope}};
     return d;
 }
 
@@ -152,8 +152,9 @@ static Vec axpy(Vec y, double h, const double *c, const Vec *k, int stages) {
     return y;
 }
 
-/* One step of length h from y0 (k1 = f(y0)); returns y1 and, if err != NULL, the error norm. */
-static Vec rk_step(const JKRModel *m, Vec y0, Vec k1, double h, double *err) {
+/* One step of length h from y0 (k1 = f(y0)); returns y1 and, if err != NULL, the error norm and
+ * in *k_end the field at y1 (first same as last: it is the next step's k1). */
+static Vec rk_step_fsal(const JKRModel *m, Vec y0, Vec k1, double h, double *err, Vec *k_end) {
     static const double a2[] = {1.0 / 5}, a3[] = {3.0 / 40, 9.0 / 40}, a4[] = {44.0 / 45, -56.0 / 15, 32.0 / 9},
                         a5[] = {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729},
                         a6[] = {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656},
@@ -169,6 +170,7 @@ static Vec rk_step(const JKRModel *m, Vec y0, Vec k1, double h, double *err) {
     Vec y1 = axpy(y0, h, b, k, 6);
     if (err) {
         k[6] = field(m, y1);
+        *k_end = k[6];
         Vec ev = axpy((Vec){{0, 0, 0}}, h, e, k, 7);
         double tol = m->p.rtol, sum = 0.0;
         for (int i = 0; i < 3; i++) {
@@ -178,6 +180,11 @@ static Vec rk_step(const JKRModel *m, Vec y0, Vec k1, double h, double *err) {
         *err = sqrt(sum / 3.0);
     }
     return y1;
+}
+
+static Vec rk_step(const JKRModel *m, Vec y0, Vec k1, double h, double *err) {
+    Vec unused;
+    return rk_step_fsal(m, y0, k1, h, err, &unused);
 }
 
 typedef double (*Residual)(const JKRModel *m, Vec y, double target);
@@ -228,12 +235,14 @@ enum { NONE, TIME, SEP };
 
 static int advance_contact(JKRModel *m, double tt_end, int *event, char *msg, size_t n) {
     JKRState *st = &m->st;
+    st->f_ext = st->F_ext / m->sc.F0; /* held over the call */
     const double s_sep = m->sc.s_sep;
     *event = 0;
+    Vec k1 = field(m, (Vec){{st->s, st->v, st->tt}}), k_next;
     while (st->tt < tt_end) {
-        Vec y0 = {{st->s, st->v, st->tt}}, k1 = field(m, y0);
+        Vec y0 = {{st->s, st->v, st->tt}};
         double h = st->h, err;
-        Vec y1 = rk_step(m, y0, k1, h, &err);
+        Vec y1 = rk_step_fsal(m, y0, k1, h, &err, &k_next);
         if (!(err <= 1.0)) {
             if (!isfinite(err)) err = 1e10;
             st->h = h * fmax(0.1, 0.9 * pow(err, -0.2));
@@ -264,7 +273,7 @@ static int advance_contact(JKRModel *m, double tt_end, int *event, char *msg, si
         if (kind == TIME) y.y[2] = tt_end;
         st->s = y.y[0], st->v = y.y[1], st->tt = y.y[2];
         st->t = st->tt * m->sc.T;
-        if (kind == NONE) st->h = h_next;
+        if (kind == NONE) st->h = h_next, k1 = k_next; /* an event changes the state: k1 then is not reused */
         if (kind == SEP) {
             separate(m, y);
             *event = 1;

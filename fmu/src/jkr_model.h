@@ -40,6 +40,7 @@ typedef struct {
     double alpha, alpha_dot; /* flight state [m], [m/s] */
     double h;                /* last internal step in tau */
     double F_ext;            /* external force pressing the pair together [N], held over a step */
+    double f_ext;            /* the same in units of F0, set when a contact step starts */
     int n_contacts, stuck;
     double W_diss, e_n, v_contact;
     unsigned long steps;
