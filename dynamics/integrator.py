@@ -26,9 +26,9 @@ loading; while unloading v < 0 and s decreases monotonically until the turning p
 maximum of Ũ) the pair cannot turn back, so with the ``"alpha_s"`` rule no crossing can hide
 inside a step, however small the excursion into tension of a slow, sticking impact. With the
 ``"pull_off"`` rule the pair can pass s_c and turn before s_s; a slow rebound can do both inside
-one step, which then ends with v > 0 and s > s_c as if the pair had stuck. So the turning point is
-always located, and if it lies below s_sep the pair did separate: the crossing is then found
-backwards from the turning point, on the approaching side of the parabola s(τ) around it. (An
+one step, which then ends with v > 0 (and s on either side of s_c). So whenever a step ends with
+v > 0 its turning point is located, and if it lies below s_sep the pair did separate: the crossing
+is then found backwards from the turning point, on the approaching side of the parabola s(τ). (An
 event on alpha = 0 on the way out would have the same weakness, with no such repair: a slow
 impact dips below alpha = 0 by very little.) A Hertz pair (kappa = 0) has s_sep = s_contact = 0
 and separates where it returns to alpha = 0.
@@ -178,8 +178,11 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
     unloading = _solve_phase(y_max, kappa, (separated, turned_in_tension), settings)
     base, lower = _final(unloading), _last_step_bound(unloading)
     h_turn, y_turn = _locate(base, kappa, velocity, force_rate, settings, lower)
-    hidden = unloading.event_mask[1] & (y_turn[0] < s_sep)  # passed s_sep and turned in one step
-    did_separate = unloading.event_mask[0] | hidden
+    # A step that ends with v > 0 holds a lower turning point, whichever condition diffrax reports
+    # (it reports only the first that holds): below s_sep, the pair passed s_sep before turning.
+    turned = base[1] > 0.0
+    hidden = turned & (y_turn[0] < s_sep)
+    did_separate = jnp.where(turned, hidden, unloading.event_mask[0])
     # Separation, found forwards from the step end, or backwards from the turning point.
     sep_base = jax.tree.map(partial(jnp.where, hidden), y_turn, base)
     curvature = jnp.maximum(force_rate(y_turn), 1e-300)  # d²s/dτ² > 0 at a turning point in tension

@@ -385,3 +385,13 @@ def test_fmi3_refuses_bad_input_with_a_logged_reason(fmu3_path):
     with pytest.raises(Exception):
         simulate_fmu(fmu3_path, start_values={"nu1": 0.9}, logger=lambda *args: messages.append(args))
     assert any(b"nu1 = 0.9 is not valid" in message for *_, message in messages)
+
+
+def test_hertz_pair_pressed_by_f_ext_bounces_elastically_with_time_running_forward(fmu_path):
+    """Found by review: without adhesion, separation is at alpha = 0 itself; a pressing F_ext must
+    not re-form contact at once (a crossing from above) nor run time backwards."""
+    r = simulate_fmu(fmu_path, start_values={"gamma": 0.0}, input=np.array([(0.0, 1e-6)], dtype=[("time", np.float64), ("F_ext", np.float64)]),
+                     stop_time=1e-6, output_interval=1e-9, output=["alpha", "alpha_dot", "in_contact", "n_contacts", "e_n"])
+    assert np.all(np.diff(r["time"]) > 0) and r["n_contacts"][-1] >= 5
+    assert r["e_n"][-1] == pytest.approx(1.0, abs=1e-9)
+    assert np.all(r["alpha"][~r["in_contact"]] <= 1e-15)  # out of contact means apart

@@ -197,3 +197,22 @@ def test_exported_programs_on_disk_give_the_same_numbers(silica_pair, tmp_path, 
         impact._executable.cache_clear()
     for r in (written, read_back):
         assert np.array_equal(r.e_n, direct.e_n) and np.array_equal(r.contact_time, direct.contact_time)
+
+
+def test_pull_off_separation_and_turn_inside_one_step_is_a_separation():
+    """Found by review: at loose tolerance one step can pass s_c, turn, and end still below s_c with
+    v > 0; diffrax reports only the separation condition then. The separation must be located
+    backwards from the turning point, not forwards from a state moving the wrong way."""
+    import jax.numpy as jnp
+
+    from dynamics import branch
+    from dynamics.integrator import Settings, contact_batch
+
+    k = 1.0
+    s_c, s_a = branch.point("pull_off", k), branch.point("contact", k)
+    surplus = 0.01  # energy left at s_c: v there is -sqrt(0.02)
+    v0 = np.sqrt(2 * (branch.potential(s_c, k) - branch.potential(s_a, k) + surplus))
+    out = contact_batch(jnp.array([k]), jnp.array([v0]), jnp.array([s_c]), Settings(solver="Tsit5", rtol=1e-6, atol=1e-6))
+    assert bool(out.separated[0])
+    assert float(out.s_end[0]) == pytest.approx(s_c, abs=1e-9)
+    assert float(out.v_end[0]) == pytest.approx(-np.sqrt(2 * surplus), rel=1e-3)

@@ -238,6 +238,17 @@ static int advance_contact(JKRModel *m, double tt_end, int *event, char *msg, si
     st->f_ext = st->F_ext / m->sc.F0; /* held over the call */
     const double s_sep = m->sc.s_sep;
     *event = 0;
+    if (m->sc.kappa == 0.0 && st->s <= 0.0 && st->v <= 0.0) {
+        /* Hertz contact from rest at alpha = 0: the time change is singular there (ds/dtau = 0 and
+         * dt/dtau = 0). The force vanishes like alpha^(3/2), so start with a short free flight. */
+        if (!(st->f_ext > 0.0)) { /* nothing presses: the surfaces part at rest, with no force */
+            st->in_contact = 0, st->alpha = 0.0, st->alpha_dot = 0.0, st->t = st->tt * m->sc.T;
+            *event = 1;
+            return JKR_OK;
+        }
+        double dt = fmin(1e-6, tt_end - st->tt), alpha = 0.5 * st->f_ext * dt * dt;
+        st->s = sqrt(sqrt(alpha)), st->v = st->f_ext * dt, st->tt += dt;
+    }
     Vec k1 = field(m, (Vec){{st->s, st->v, st->tt}}), k_next;
     while (st->tt < tt_end) {
         Vec y0 = {{st->s, st->v, st->tt}};
@@ -299,7 +310,8 @@ static int contact_time(double alpha, double alpha_dot, double a, double dt, dou
         }
     }
     double best = INFINITY;
-    for (int i = 0; i < count; i++) if (roots[i] >= 0.0 && roots[i] < best) best = roots[i];
+    for (int i = 0; i < count; i++) /* only crossings from below: the surfaces approach at the root */
+        if (roots[i] >= 0.0 && roots[i] < best && alpha_dot + a * roots[i] > 0.0) best = roots[i];
     if (!(best <= dt)) return 0;
     *tau = best;
     return 1;
