@@ -369,8 +369,3 @@ void jkr_outputs(const JKRModel *m, JKROutputs *out) {
     out->n_contacts = st->n_contacts;
     out->stuck = st->stuck;
 }
-
-double jkr_work_of_separation(const JKRModel *m) {
-    const JKRScales *sc = &m->sc;
-    return sc->F0 * sc->alpha0 * (branch_potential(sc->s_sep, sc->kappa) - branch_potential(sc->s_contact, sc->kappa));
-}

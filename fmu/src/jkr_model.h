@@ -75,7 +75,4 @@ int jkr_advance(JKRModel *m, double t_end, int stop_at_events, char *msg, size_t
 
 void jkr_outputs(const JKRModel *m, JKROutputs *out);
 
-/* Closed form, for checks: work of separation [J] and sticking velocity [m/s] of the rule. */
-double jkr_work_of_separation(const JKRModel *m);
-
 #endif
