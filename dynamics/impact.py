@@ -311,14 +311,14 @@ def _run_chunked(kappa, v0, s_sep, settings: Settings, progress: bool, timing: d
     for idx in chunks:  # one width for all chunks of a long sweep: its length never forces a compile
         width = CHUNK if len(chunks) > 1 else 1 << (idx.size - 1).bit_length()
         compiled = _executable.cache_info().currsize
-        executable, seconds = _executable(width, settings)
+        executable, seconds = _executable(width, settings._replace(packed=width == 1))  # see integrator._state
         if _executable.cache_info().currsize > compiled:
             timing["compile"] += seconds
         executables.append((executable, np.r_[idx, np.full(width - idx.size, idx[-1])]))  # pad: repeat the last
 
     def run(job):
         executable, pad = job
-        out = executable(jnp.asarray(kappa[pad]), jnp.asarray(v0[pad]), jnp.asarray(s_sep[pad]))
+        out = executable(kappa[pad], v0[pad], s_sep[pad])  # numpy in: a compiled call takes it as is
         return jax.tree.map(lambda x: np.asarray(x), jax.block_until_ready(out)._asdict())
 
     start = time.perf_counter()
@@ -449,7 +449,7 @@ def bound_oscillation(pair: Pair, v_impact: float, periods: int = 10_000, *, sep
     sc = impact_scales(pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, v)
     k, v0 = float(sc.kappa), v / float(sc.V)
     period_tau, period_t = jkr.oscillation_period(k, v0, separation)
-    settings = _settings(solver, rtol, atol, max(4096, 200 * periods), 0)
+    settings = _settings(solver, rtol, atol, max(4096, 200 * periods), 0)._replace(packed=True)
     y, steps, ok = free_oscillation(jnp.asarray(k), jnp.asarray(v0), jnp.asarray(periods * period_tau), settings)
     if not bool(ok):
         raise IntegrationError(f"the solver failed within {settings.max_steps} steps")

@@ -63,6 +63,7 @@ class Settings(NamedTuple):
     atol: float = 1e-12
     max_steps: int = 4096
     samples: int = 0  # points of dense output per phase; 0 stores no trajectory
+    packed: bool = False  # state layout, see _state: True for single impacts, False for batches
 
 
 class ContactSolution(NamedTuple):
@@ -80,9 +81,9 @@ class ContactSolution(NamedTuple):
 
 
 def _vector_field(tau, y, kappa):
-    s, v, _ = y
+    s, v = y[0], y[1]
     slope = branch.approach_slope(s, kappa)
-    return (v, -branch.force(s, kappa) * slope, slope)
+    return _like(y, v, -branch.force(s, kappa) * slope, slope)
 
 
 #: Largest solver step in tau. The state is scaled so that a contact lasts a tau of order one, so
@@ -111,6 +112,11 @@ def _solve_phase(y0, kappa, conditions, settings: Settings):
 
 def _final(sol):
     return jax.tree.map(lambda x: x[-1], sol.ys)
+
+
+def _column(ys, i: int):
+    """Component i of a stack of states, in either layout."""
+    return ys[i] if isinstance(ys, tuple) else ys[:, i]
 
 
 def _last_step_bound(sol):
@@ -150,6 +156,23 @@ def _locate(y_base, kappa, residual, rate, settings: Settings, lower, guess=None
     return h, step(h)
 
 
+def _state(s, v, packed: bool):
+    """The state (s, v, t̃) at t̃ = 0: one (3,) array if ``packed``, else a tuple of three scalars.
+
+    The layout is only a matter of speed on the CPU, measured both ways: for one impact the array
+    makes every RK stage a few vector operations instead of three times as many scalar ones (2x
+    faster at width one; a Dopri8 step outside the solve loop, as in _locate, ~1 µs instead of
+    ~60 µs); under vmap the tuple keeps each component a contiguous vector over the batch, and the
+    array's (batch, 3) layout made batches 2x slower."""
+    t = jnp.zeros_like(v)
+    return jnp.stack([s, v, t]) if packed else (s, v, t)
+
+
+def _like(y, s, v, t):
+    """(s, v, t) in the layout of the state y."""
+    return (s, v, t) if isinstance(y, tuple) else jnp.stack([s, v, t])
+
+
 def _force_rate(y, kappa):  # dv/dτ
     return -branch.force(y[0], kappa) * branch.approach_slope(y[0], kappa)
 
@@ -162,7 +185,7 @@ def _sample(sol, tau_event, n: int):
 def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
     """Integrate one contact phase: dimensionless adhesion kappa, impact speed v0 > 0 at alpha = 0,
     and the separation point s_sep of the chosen rule."""
-    y0 = (branch.point("contact", kappa), v0, jnp.zeros_like(v0))
+    y0 = _state(branch.point("contact", kappa), v0, settings.packed)
     turned_back = lambda t, y, args, **_: y[1] <= 0.0  # noqa: E731
     separated = lambda t, y, args, **_: y[0] <= s_sep  # noqa: E731
     turned_in_tension = lambda t, y, args, **_: y[1] > 0.0  # noqa: E731
@@ -173,7 +196,7 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
     h1, y_max = _locate(_final(loading), kappa, velocity, force_rate, settings, _last_step_bound(loading))
     # The turning point is v = 0 by definition; zeroing the rounding residue (~1e-16) matters
     # because diffrax ends a solve at once when a Boolean event already holds at its start.
-    y_max = (y_max[0], jnp.zeros_like(y_max[1]), y_max[2])
+    y_max = _like(y_max, y_max[0], jnp.zeros_like(y_max[1]), y_max[2])
 
     unloading = _solve_phase(y_max, kappa, (separated, turned_in_tension), settings)
     base, lower = _final(unloading), _last_step_bound(unloading)
@@ -197,7 +220,7 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
     if settings.samples > 0:
         tau_end = unloading.ts[-1] + jnp.where(did_separate, h_sep, h_turn)
         parts = [_sample(loading, loading.ts[-1] + h1, settings.samples), _sample(unloading, tau_end, settings.samples)]
-        samples = tuple(jnp.concatenate([p[i] for p in parts]) for i in range(3))
+        samples = tuple(jnp.concatenate([_column(p, i) for p in parts]) for i in range(3))
     else:
         samples = (jnp.zeros(0),) * 3
     happened = diffrax.RESULTS.event_occurred
@@ -224,7 +247,7 @@ def contact_batch(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
 def free_oscillation(kappa, v0, tau_end, settings: Settings):
     """Integrate a bound pair from contact formation for the fixed duration tau_end, without
     events (the pair never leaves the branch): the final state and the accepted step count."""
-    y0 = (branch.point("contact", kappa), v0, jnp.zeros_like(v0))
+    y0 = _state(branch.point("contact", kappa), v0, settings.packed)
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(_vector_field), SOLVERS[settings.solver](), t0=0.0, t1=tau_end, dt0=None, y0=y0, args=kappa,
         stepsize_controller=diffrax.PIDController(rtol=settings.rtol, atol=settings.atol), max_steps=settings.max_steps,
