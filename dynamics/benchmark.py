@@ -37,7 +37,7 @@ from .bodies import Material, Pair, Sphere
 from .impact import simulate_impact, simulate_impacts
 from .scaling import impact_scales
 
-TOLERANCES = (1e-4, 1e-6, 1e-8, 1e-10, 1e-11, 1e-12)
+TOLERANCES = (1e-4, 1e-6, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
 #: The C core costs microseconds a run, so it gets a finer grid of tolerances.
 C_TOLERANCES = (1e-4, 1e-6, 1e-8, 1e-9, 3e-10, 1e-10, 1e-11, 1e-12)
 
@@ -237,12 +237,32 @@ def fmpy_rows(case: Case, tolerances, count: int = 5) -> tuple[list[Row], str]:
     return rows, ""
 
 
-def lammps_rows(case: Case) -> tuple[list[Row], str]:
-    try:
-        import lammps  # noqa: F401
-    except ImportError:
-        return [], "the lammps Python module is not installed (pip install \"lammps[mpi]\"): LAMMPS rows skipped"
-    return [], "lammps is importable, but its granular jkr driver is not written yet: LAMMPS rows skipped"
+def lammps_rows(case: Case, steps_per_contact=(100, 1000, 10_000)) -> tuple[list[Row], str]:
+    """LAMMPS ``pair_style granular`` ``jkr`` (dynamics.lammps_reference), one run per impact.
+
+    LAMMPS breaks contact at Fn = −Fc, so its errors are against the pull_off closed form, not the
+    case's alpha_s references. Time per impact: the whole LAMMPS run, setup included, on one
+    instance reset with ``clear``; starting that instance is the compile column."""
+    from . import lammps_reference
+
+    start = time.perf_counter()
+    why = lammps_reference.available()
+    if why:
+        return [], f"LAMMPS rows skipped: LAMMPS cannot run here ({why}); pip install \"lammps[mpi]\""
+    startup = time.perf_counter() - start
+    e_ref = jkr.restitution(case.pair, case.v, "pull_off")
+    t_ref = np.array([jkr.contact_time(case.pair, x, "pull_off") for x in case.v])
+    rows = []
+    for n in steps_per_contact:
+        start = time.perf_counter()
+        out = [lammps_reference.lammps_impact(case.pair, x, n, reference_time=t) for x, t in zip(case.v, t_ref)]
+        per = (time.perf_counter() - start) / case.v.size
+        e_n, t_c, steps = map(np.array, zip(*out))
+        rows.append(Row("LAMMPS granular jkr", "single", f"{n} steps/contact", per, float(np.max(np.abs(e_n - e_ref))),
+                        float(np.max(np.abs(t_c / t_ref - 1))), float(steps.mean()), startup, case.v.size))
+    return rows, ("LAMMPS granular jkr rows are measured against the pull_off closed form (LAMMPS breaks contact where "
+                  "Fn = -Fc), not the alpha_s rule of the other rows; the spheres start just apart, the worst arrival phase "
+                  "for its first-order error; its contact time is interpolated within the last step")
 
 
 def floor_rows(case: Case) -> list[Row]:
@@ -352,8 +372,10 @@ def run_benchmark(out: str | Path = "benchmark", quick: bool = False) -> dict:
 
 
 def _best(rows, method, mode, limit):
-    """Fastest row of method/mode whose error is within limit (None if none is)."""
-    fits = [r for r in rows if r.method == method and r.mode == mode and r.max_de_n <= limit]
+    """Fastest row of method (a name, or a prefix ending in a space: "diffrax " is every diffrax
+    solver) and mode whose error is within limit (None if none is)."""
+    fits = [r for r in rows if (r.method.startswith(method) if method.endswith(" ") else r.method == method)
+            and r.mode == mode and r.max_de_n <= limit]
     return min(fits, key=lambda r: r.seconds_per_impact) if fits else None
 
 
@@ -365,22 +387,25 @@ def targets(rows: list[Row]) -> list[dict]:
         a, b = _best(rows, *fast, limit), _best(rows, *slow, limit)
         value = b.seconds_per_impact / a.seconds_per_impact if a and b else float("nan")
         why = "" if a and b else f"no {('fast' if not a else 'reference')} row reaches |de_n| <= {limit:g}"
-        out.append(dict(target=name, goal=goal, measured=value, met=bool(value >= goal), note=why,
-                        fast=a.setting if a else None, slow=b.setting if b else None))
+        out.append(dict(target=name, goal=goal, measured=value, met=bool(value >= goal), note=why or f"{a.method}, {a.setting}",
+                        fast=f"{a.method}, {a.setting}" if a else None, slow=f"{b.method}, {b.setting}" if b else None))
 
-    ratio("single impact vs scipy DOP853 (|de_n| <= 1e-8)", ("diffrax Dopri8", "single"), ("scipy DOP853", "single"), 50)
-    ratio("batch per impact vs scipy DOP853 one by one", ("diffrax Dopri8", "batch"), ("scipy DOP853", "single"), 200)
+    # the fast side is the best diffrax solver at that error, the slow side DOP853's cheapest setting reaching it
+    ratio("single impact vs scipy DOP853 (|de_n| <= 1e-8)", ("diffrax ", "single"), ("scipy DOP853", "single"), 50)
+    ratio("batch per impact vs scipy DOP853 one by one", ("diffrax ", "batch"), ("scipy DOP853", "single"), 200)
+    # not the Python API: the FMU's C core through its own C driver, for what compiled code does with one impact
+    ratio("single impact, FMU C core (C driver, no Python) vs scipy DOP853", ("FMU C core", "C"), ("scipy DOP853", "single"), 50)
     verlet = [r for r in rows if r.method == "velocity Verlet"]
-    batch = _best(rows, "diffrax Dopri8", "batch", 1e-8)
+    batch = _best(rows, "diffrax ", "batch", 1e-8)
     if verlet and batch:
         best = min(verlet, key=lambda r: r.max_de_n)
         value = best.seconds_per_impact / batch.seconds_per_impact
         out.append(dict(target="batch per impact vs velocity Verlet (its most accurate row)", goal=1000, measured=value,
                         met=bool(value >= 1000), note=f"Verlet reaches only |de_n| = {best.max_de_n:.1e}", fast=batch.setting, slow=best.setting))
-    b9 = _best(rows, "diffrax Dopri8", "batch", 1e-9)
+    b9 = _best(rows, "diffrax ", "batch", 1e-9)
     if b9:
         out.append(dict(target="batch cost per impact at |de_n| <= 1e-9 [us]", goal=20.0, measured=1e6 * b9.seconds_per_impact,
-                        met=bool(1e6 * b9.seconds_per_impact <= 20.0), note=b9.setting, fast=b9.setting, slow=None))
+                        met=bool(1e6 * b9.seconds_per_impact <= 20.0), note=f"{b9.method}, {b9.setting}", fast=b9.setting, slow=None))
     c9 = _best(rows, "FMU C core", "C", 1e-9)
     if c9:
         out.append(dict(target="FMU C core, one collision at |de_n| <= 1e-9 [us]", goal=20.0, measured=1e6 * c9.seconds_per_impact,

@@ -198,6 +198,7 @@ def simulate_impacts(
     gap = check.real("gap", gap, low=0.0, low_open=False)
     jkr.separation_rule(separation)
     settings = _settings(solver, rtol, atol, max_steps, samples if trajectory else 0)
+    settings = settings._replace(hidden_turns=separation == "pull_off")  # see integrator.contact
     if not jax.config.jax_enable_x64:
         raise RuntimeError("jax_enable_x64 was switched off after importing dynamics; this solver runs in float64 only")
 

@@ -28,7 +28,8 @@ inside a step, however small the excursion into tension of a slow, sticking impa
 ``"pull_off"`` rule the pair can pass s_c and turn before s_s; a slow rebound can do both inside
 one step, which then ends with v > 0 (and s on either side of s_c). So whenever a step ends with
 v > 0 its turning point is located, and if it lies below s_sep the pair did separate: the crossing
-is then found backwards from the turning point, on the approaching side of the parabola s(τ). (An
+is then found backwards from the turning point, on the approaching side of the parabola s(τ)
+(``Settings.hidden_turns``; the ``"alpha_s"`` rule skips this second search, which it cannot need). (An
 event on alpha = 0 on the way out would have the same weakness, with no such repair: a slow
 impact dips below alpha = 0 by very little.) A Hertz pair (kappa = 0) has s_sep = s_contact = 0
 and separates where it returns to alpha = 0.
@@ -64,6 +65,7 @@ class Settings(NamedTuple):
     max_steps: int = 4096
     samples: int = 0  # points of dense output per phase; 0 stores no trajectory
     packed: bool = False  # state layout, see _state: True for single impacts, False for batches
+    hidden_turns: bool = True  # whether a step can pass s_sep and turn back inside it (see contact)
 
 
 class ContactSolution(NamedTuple):
@@ -200,25 +202,27 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
 
     unloading = _solve_phase(y_max, kappa, (separated, turned_in_tension), settings)
     base, lower = _final(unloading), _last_step_bound(unloading)
-    h_turn, y_turn = _locate(base, kappa, velocity, force_rate, settings, lower)
-    # A step that ends with v > 0 holds a lower turning point, whichever condition diffrax reports
-    # (it reports only the first that holds): below s_sep, the pair passed s_sep before turning.
+    # One Newton search serves both endings: the turning point in tension if the last step ended
+    # moving up (v > 0; diffrax reports only the first condition that holds), else s = s_sep.
     turned = base[1] > 0.0
-    hidden = turned & (y_turn[0] < s_sep)
-    did_separate = jnp.where(turned, hidden, unloading.event_mask[0])
-    # Separation, found forwards from the step end, or backwards from the turning point.
-    sep_base = jax.tree.map(partial(jnp.where, hidden), y_turn, base)
-    curvature = jnp.maximum(force_rate(y_turn), 1e-300)  # d²s/dτ² > 0 at a turning point in tension
-    back = -jnp.sqrt(2.0 * jnp.maximum(s_sep - y_turn[0], 0.0) / curvature)
-    residual = lambda y: y[0] - s_sep  # noqa: E731
-    linear = -residual(base) / jnp.where(base[1] == 0.0, -1.0, base[1])
-    h_sep, y_sep = _locate(sep_base, kappa, residual, velocity, settings, jnp.where(hidden, lower - h_turn, lower),
-                           guess=jnp.where(hidden, back, linear))
-    h_sep = h_sep + jnp.where(hidden, h_turn, 0.0)
-    y_end = jax.tree.map(partial(jnp.where, did_separate), y_sep, y_turn)
+    ending = lambda y: jnp.where(turned, y[1], y[0] - s_sep)  # noqa: E731
+    ending_rate = lambda y: jnp.where(turned, force_rate(y), y[1])  # noqa: E731
+    h_end, y_end = _locate(base, kappa, ending, ending_rate, settings, lower)
+    did_separate = ~turned & unloading.event_mask[0]
+    if settings.hidden_turns:
+        # A turning point below s_sep means the pair passed s_sep before turning, inside the step:
+        # the crossing is found backwards from the turning point, on the approaching side of the
+        # parabola s(τ) there.
+        hidden = turned & (y_end[0] < s_sep)
+        curvature = jnp.maximum(force_rate(y_end), 1e-300)  # d²s/dτ² > 0 at a turning point in tension
+        back = -jnp.sqrt(2.0 * jnp.maximum(s_sep - y_end[0], 0.0) / curvature)
+        h_back, y_sep = _locate(y_end, kappa, lambda y: y[0] - s_sep, velocity, settings, lower - h_end, guess=back)
+        y_end = jax.tree.map(partial(jnp.where, hidden), y_sep, y_end)
+        h_end = h_end + jnp.where(hidden, h_back, 0.0)
+        did_separate = did_separate | hidden
 
     if settings.samples > 0:
-        tau_end = unloading.ts[-1] + jnp.where(did_separate, h_sep, h_turn)
+        tau_end = unloading.ts[-1] + h_end
         parts = [_sample(loading, loading.ts[-1] + h1, settings.samples), _sample(unloading, tau_end, settings.samples)]
         samples = tuple(jnp.concatenate([_column(p, i) for p in parts]) for i in range(3))
     else:

@@ -1,0 +1,66 @@
+"""LAMMPS's granular jkr model against the closed form with the pull_off separation rule.
+
+Measured (default pair, v = 3·v_s, atoms starting just apart): LAMMPS's e_n error is first order
+in the step, Δe_n·N = −1.020, −1.014, −1.014 at N = 100, 1000, 10000 steps per contact (the force
+jumps at touching and at breaking, seen only at step ends). So at N = 2000 it is 5.1e-4; the
+tolerance 1e-3 is twice that, and 60 times smaller than the gap to the alpha_s rule's e_n (0.062).
+"""
+
+import math
+
+import pytest
+
+pytest.importorskip("lammps")
+
+from dynamics import branch, jkr
+from dynamics import lammps_reference as lmp
+from dynamics.benchmark import default_pair
+from dynamics.bodies import Pair, Sphere
+
+from .conftest import SILICA, STEEL
+
+if lmp.available():
+    pytest.skip(f"LAMMPS cannot run here: {lmp.available()}", allow_module_level=True)
+
+
+def test_pulloff_distance_is_the_pull_off_rule():
+    pair = default_pair()
+    A = math.cbrt(math.pi * pair.gamma * pair.R_eff**2 / pair.E_eff)  # JKR scale, kappa = 1
+    on_branch = -branch.approach(branch.point("pull_off", 1.0), 1.0) * A**2 / pair.R_eff
+    assert lmp.pulloff_distance(pair) == pytest.approx(on_branch, rel=1e-12)
+    assert lmp.pulloff_distance(pair) == pytest.approx(-jkr.jkr_constants(pair).alpha_c, rel=1e-12)
+    alpha_s = -branch.approach(branch.point("alpha_s", 1.0), 1.0) * A**2 / pair.R_eff
+    assert abs(lmp.pulloff_distance(pair) / alpha_s - 1) > 0.2  # not the end of the branch
+
+
+@pytest.mark.parametrize("pair", [default_pair(), Pair(Sphere(3e-6, STEEL), Sphere(8e-6, SILICA), gamma=0.05)])
+def test_force_is_the_project_force_law(pair):
+    for alpha in (1e-11, 1e-10, 1e-9, 1e-8):
+        expected = float(jkr.force(pair, jkr.contact_radius(pair, alpha)))
+        assert lmp.lammps_force(pair, alpha) == pytest.approx(expected, rel=1e-9)
+
+
+def test_impact_matches_the_pull_off_closed_form():
+    pair = default_pair()
+    v = 3.0 * jkr.sticking_velocity(pair, "pull_off")
+    e_pull, e_seed = float(jkr.restitution(pair, v, "pull_off")), float(jkr.restitution(pair, v, "alpha_s"))
+    t_pull = jkr.contact_time(pair, v, "pull_off")
+    e_n, t_c, steps = lmp.lammps_impact(pair, v, 2000, reference_time=t_pull)
+    assert abs(e_n - e_pull) < 1e-3
+    assert abs(e_n - e_seed) > 0.05
+    assert t_c / t_pull - 1 == pytest.approx(0.0, abs=2e-4)  # measured 0.177/N: 8.9e-5 here
+    assert steps == 2001  # one step of free flight, then the contact
+
+
+def test_error_is_first_order_in_the_step():
+    pair = default_pair()
+    v = 3.0 * jkr.sticking_velocity(pair, "pull_off")
+    e_pull, t_pull = float(jkr.restitution(pair, v, "pull_off")), jkr.contact_time(pair, v, "pull_off")
+    errors = [abs(lmp.lammps_impact(pair, v, n, reference_time=t_pull)[0] - e_pull) for n in (500, 1000, 2000)]
+    assert 1.9 < errors[0] / errors[1] < 2.1 and 1.9 < errors[1] / errors[2] < 2.1
+
+
+def test_slow_impact_sticks():
+    pair = default_pair()
+    e_n, t_c, _ = lmp.lammps_impact(pair, 0.9 * jkr.sticking_velocity(pair, "pull_off"), 100)
+    assert e_n == 0.0 and t_c == math.inf
