@@ -89,6 +89,22 @@ def make_case(n: int) -> Case:
     return Case(pair, v, jkr.restitution(pair, v), np.array([jkr.contact_time(pair, x) for x in v]))
 
 
+#: Every timing is the best of this many runs of the same work: the machine is shared, single calls
+#: were seen to vary 8x from one to the next, and the least disturbed run is the best estimate of a
+#: method's cost (as timeit takes it). Every method is timed the same way.
+REPEAT = 3
+
+
+def best_of(run, repeat: int = REPEAT):
+    """(least wall seconds of ``repeat`` calls of ``run()``, the last call's result)."""
+    best, out = math.inf, None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        out = run()
+        best = min(best, time.perf_counter() - start)
+    return best, out
+
+
 # --- this project ---------------------------------------------------------------------------------
 
 
@@ -98,16 +114,14 @@ def diffrax_rows(single: Case, batch: Case, solvers, tolerances) -> list[Row]:
         for tol in tolerances:
             opts = dict(solver=solver, rtol=tol, atol=tol)
             warm = simulate_impact(single.pair, single.v[0], **opts)
-            start = time.perf_counter()
-            results = [simulate_impact(single.pair, x, **opts) for x in single.v]
-            per = (time.perf_counter() - start) / single.v.size
+            seconds, results = best_of(lambda: [simulate_impact(single.pair, x, **opts) for x in single.v])  # noqa: B023
+            per = seconds / single.v.size
             de, dt = single.errors([r.e_n for r in results], [r.contact_time for r in results])
             rows.append(Row("diffrax " + solver, "single", f"rtol={tol:g}", per, de, dt, float(np.mean([r.steps for r in results])),
                             warm.timing["compile"], single.v.size))
             first = simulate_impacts(batch.pair, batch.v, **opts)  # compiles; timed again warm
-            start = time.perf_counter()
-            r = simulate_impacts(batch.pair, batch.v, **opts)
-            per = (time.perf_counter() - start) / batch.v.size
+            seconds, r = best_of(lambda: simulate_impacts(batch.pair, batch.v, **opts))  # noqa: B023
+            per = seconds / batch.v.size
             de, dt = batch.errors(r.e_n, r.contact_time)
             rows.append(Row("diffrax " + solver, "batch", f"rtol={tol:g}", per, de, dt, float(np.mean(r.steps)),
                             first.timing["compile"], batch.v.size))
@@ -145,9 +159,8 @@ def scipy_rows(case: Case, methods, tolerances) -> list[Row]:
     rows = []
     for method in methods:
         for tol in tolerances:
-            start = time.perf_counter()
-            out = [scipy_impact(k, v0, s, method, tol) for k, v0, s in zip(case.kappa, case.v0, case.s_sep)]
-            per = (time.perf_counter() - start) / case.v.size
+            seconds, out = best_of(lambda: [scipy_impact(k, v0, s, method, tol) for k, v0, s in zip(case.kappa, case.v0, case.s_sep)])  # noqa: B023
+            per = seconds / case.v.size
             e_n, t, steps = map(np.array, zip(*out))
             de, dt = case.errors(e_n, t * case.T)
             rows.append(Row(f"scipy {method}", "single", f"rtol={tol:g}", per, de, dt, float(steps.mean()), 0.0, case.v.size))
@@ -179,9 +192,9 @@ def verlet_impact(kappa, v0, s_sep, dt):
 def verlet_rows(case: Case, steps_per_contact) -> list[Row]:
     rows = []
     for n in steps_per_contact:
-        start = time.perf_counter()
-        out = [verlet_impact(k, v0, s, tc / case.T[i] / n) for i, (k, v0, s, tc) in enumerate(zip(case.kappa, case.v0, case.s_sep, case.t_c))]
-        per = (time.perf_counter() - start) / case.v.size
+        seconds, out = best_of(lambda: [verlet_impact(k, v0, s, tc / case.T[i] / n)  # noqa: B023
+                                        for i, (k, v0, s, tc) in enumerate(zip(case.kappa, case.v0, case.s_sep, case.t_c))])
+        per = seconds / case.v.size
         e_n, _, steps = map(np.array, zip(*out))
         de, _ = case.errors(e_n, case.t_c)
         # its contact time is known only to a step (and the step was sized from the exact one): not reported
@@ -208,7 +221,9 @@ def c_core_rows(case: Case, tolerances, repeat: int = 20) -> tuple[list[Row], st
         speeds = np.tile(case.v, repeat)
         for tol in tolerances:
             stdin = f"{tol:.17g} 0 {speeds.size}\n" + "\n".join(f"{x:.17g}" for x in speeds)
-            out = subprocess.run([str(exe)], input=stdin, capture_output=True, text=True, check=True).stdout.split()
+            runs = [subprocess.run([str(exe)], input=stdin, capture_output=True, text=True, check=True).stdout.split()
+                    for _ in range(REPEAT)]
+            out = min(runs, key=lambda o: float(o[-1]))  # its driver prints seconds per impact last
             e_n = np.array(out[:-1], dtype=float)[: case.v.size]
             de = float(np.max(np.abs(e_n - case.e_n)))
             rows.append(Row("FMU C core", "C", f"rtol={tol:g}", float(out[-1]), de, float("nan"), impacts=speeds.size))
@@ -226,12 +241,10 @@ def fmpy_rows(case: Case, tolerances, count: int = 5) -> tuple[list[Row], str]:
     with tempfile.TemporaryDirectory() as tmp:
         path = str(build_fmu(Path(tmp) / "JKRImpact.fmu"))
         for tol in tolerances:
-            e_n = []
-            start = time.perf_counter()
-            for x, tc in zip(case.v[:count], case.t_c[:count]):
-                r = simulate_fmu(path, start_values={"v0": x, "gap0": 0.0, "rtol": tol}, stop_time=1.5 * tc, output_interval=1.5 * tc)
-                e_n.append(r["e_n"][-1])
-            per = (time.perf_counter() - start) / count
+            seconds, e_n = best_of(lambda: [simulate_fmu(path, start_values={"v0": x, "gap0": 0.0, "rtol": tol},  # noqa: B023
+                                                         stop_time=1.5 * tc, output_interval=1.5 * tc)["e_n"][-1]
+                                            for x, tc in zip(case.v[:count], case.t_c[:count])])
+            per = seconds / count
             de = float(np.max(np.abs(np.array(e_n) - case.e_n[:count])))
             rows.append(Row("FMU via fmpy", "single", f"rtol={tol:g}", per, de, float("nan"), impacts=count))
     return rows, ""
@@ -254,9 +267,9 @@ def lammps_rows(case: Case, steps_per_contact=(100, 1000, 10_000)) -> tuple[list
     t_ref = np.array([jkr.contact_time(case.pair, x, "pull_off") for x in case.v])
     rows = []
     for n in steps_per_contact:
-        start = time.perf_counter()
-        out = [lammps_reference.lammps_impact(case.pair, x, n, reference_time=t) for x, t in zip(case.v, t_ref)]
-        per = (time.perf_counter() - start) / case.v.size
+        seconds, out = best_of(lambda: [lammps_reference.lammps_impact(case.pair, x, n, reference_time=t)  # noqa: B023
+                                        for x, t in zip(case.v, t_ref)])
+        per = seconds / case.v.size
         e_n, t_c, steps = map(np.array, zip(*out))
         rows.append(Row("LAMMPS granular jkr", "single", f"{n} steps/contact", per, float(np.max(np.abs(e_n - e_ref))),
                         float(np.max(np.abs(t_c / t_ref - 1))), float(steps.mean()), startup, case.v.size))
@@ -266,12 +279,9 @@ def lammps_rows(case: Case, steps_per_contact=(100, 1000, 10_000)) -> tuple[list
 
 
 def floor_rows(case: Case) -> list[Row]:
-    start = time.perf_counter()
-    jkr.restitution(case.pair, case.v)
-    closed = (time.perf_counter() - start) / case.v.size
-    start = time.perf_counter()
-    t = np.array([jkr.contact_time(case.pair, x) for x in case.v])
-    quad = (time.perf_counter() - start) / case.v.size
+    closed = best_of(lambda: jkr.restitution(case.pair, case.v))[0] / case.v.size
+    quad, t = best_of(lambda: np.array([jkr.contact_time(case.pair, x) for x in case.v]))
+    quad /= case.v.size
     return [Row("closed form e_n (8.122)", "floor", "vectorised", closed, 0.0, float("nan"), impacts=case.v.size),
             Row("contact-time quadrature", "floor", "scipy quad", quad, 0.0, float(np.max(np.abs(t / case.t_c - 1))), impacts=case.v.size)]
 
@@ -287,20 +297,16 @@ def growth_rows(solver: str = "Dopri8", tol: float = 1e-12, quick: bool = False)
     for ratio in (0.5, 1.001, 1.1, 10.0, 1e2, 1e4, 1e6):
         v = np.full(n, ratio * vs)
         simulate_impacts(pair, v, solver=solver, rtol=tol, atol=tol)
-        start = time.perf_counter()
-        r = simulate_impacts(pair, v, solver=solver, rtol=tol, atol=tol)
-        out["speed"].append(dict(v_over_v_s=ratio, steps=float(r.steps.mean()), us_per_impact=1e6 * (time.perf_counter() - start) / v.size))
+        seconds, r = best_of(lambda: simulate_impacts(pair, v, solver=solver, rtol=tol, atol=tol))  # noqa: B023
+        out["speed"].append(dict(v_over_v_s=ratio, steps=float(r.steps.mean()), us_per_impact=1e6 * seconds / v.size))
     for size in (1, 10, 100, 1000, 10_000) + (() if quick else (100_000,)):
         v = vs * np.geomspace(1.01, 100.0, size)
         simulate_impacts(pair, v[: min(size, 512)], solver=solver, rtol=tol, atol=tol)
-        start = time.perf_counter()
-        simulate_impacts(pair, v, solver=solver, rtol=tol, atol=tol)
-        out["batch_size"].append(dict(batch=size, us_per_impact=1e6 * (time.perf_counter() - start) / size))
+        seconds = best_of(lambda: simulate_impacts(pair, v, solver=solver, rtol=tol, atol=tol))[0]  # noqa: B023
+        out["batch_size"].append(dict(batch=size, us_per_impact=1e6 * seconds / size))
     rng = np.random.default_rng(0)
     mixed = vs * 10 ** rng.uniform(np.log10(1.001), 6.0, n)
-    start = time.perf_counter()
-    simulate_impacts(pair, mixed, solver=solver, rtol=tol, atol=tol)
-    t_mixed = (time.perf_counter() - start) / n
+    t_mixed = best_of(lambda: simulate_impacts(pair, mixed, solver=solver, rtol=tol, atol=tol))[0] / n
     homogeneous = np.mean([row["us_per_impact"] for row in out["speed"][1:]])
     out["mixed"].append(dict(batch=n, us_per_impact_mixed=1e6 * t_mixed, mean_us_per_impact_homogeneous=homogeneous))
     return out

@@ -6,8 +6,9 @@ What each request costs (docs/scenes.md):
 * ``verification``: one compiled batch integration of every impact, no trajectory storage, and
   the contact time by quadrature for each impact;
 * ``trajectories``: the batch integrated with dense output, saved to ``trajectories.npz``;
-* ``figures``: the batch integration (for the e_n points), plus dense output for at most three
-  representative impacts unless ``trajectories`` already computed them all.
+* ``figures``: the batch integration (for the e_n points) and dense output for at most three
+  representative impacts: in the batch itself for a sweep of one compiled chunk (one program
+  instead of two), else traced apart.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from . import figures, jkr, regime, report
-from .impact import ImpactResult, simulate_impacts
+from .impact import CHUNK, ImpactResult, simulate_impacts
 from .scene import Scene
 
 
@@ -81,8 +82,12 @@ def run_scene(scene: Scene, out_dir: str | Path | None = None, *, progress: bool
     pair, rule, v = scene.pair, scene.separation, scene.velocities
     run = SceneRun(scene, jkr.jkr_constants(pair), jkr.impact_outcomes(pair, v, rule))
     options = dict(gap=scene.gap, separation=rule, rtol=scene.rtol, atol=scene.atol, solver=scene.solver, max_steps=scene.max_steps)
+    # Figures need dense output for three impacts. A sweep of one chunk gets it for all its impacts in
+    # the batch itself: the same steps and numbers, a few kB more, and one compiled program instead of
+    # two (the second compile was a third of a fresh default run). Longer sweeps trace three apart.
+    dense = scene.wants("trajectories") or (scene.wants("figures") and v.size <= CHUNK)
     if any(scene.wants(r) for r in ("verification", "trajectories", "figures")):
-        run.result = simulate_impacts(pair, v, trajectory=scene.wants("trajectories"), progress=progress, **options)
+        run.result = simulate_impacts(pair, v, trajectory=dense, progress=progress, **options)
     if scene.wants("verification"):
         speeds = v
         if progress and v.size > 512:
