@@ -255,7 +255,20 @@ def lammps_rows(case: Case, steps_per_contact=(100, 1000, 10_000)) -> tuple[list
 
     LAMMPS breaks contact at Fn = −Fc, so its errors are against the pull_off closed form, not the
     case's alpha_s references. Time per impact: the whole LAMMPS run, setup included, on one
-    instance reset with ``clear``; starting that instance is the compile column."""
+    instance reset with ``clear``; starting that instance is the compile column.
+
+    It runs in a fresh process that does no JAX work: in a process whose JAX CPU client has run,
+    LAMMPS's ``run`` was measured 6 to 30 times slower (2.4 ms an impact before, 15 to 80 ms after,
+    with the extra time inside LAMMPS), which would charge LAMMPS for this benchmark's own
+    threads."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return pool.submit(_lammps_rows, case, tuple(steps_per_contact)).result()
+
+
+def _lammps_rows(case: Case, steps_per_contact) -> tuple[list[Row], str]:
     from . import lammps_reference
 
     start = time.perf_counter()

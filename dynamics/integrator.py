@@ -161,7 +161,8 @@ def _locate(y_base, kappa, residual, rate, settings: Settings, lower, guess=None
 def _state(s, v, packed: bool):
     """The state (s, v, t̃) at t̃ = 0: one (3,) array if ``packed``, else a tuple of three scalars.
 
-    The layout is only a matter of speed on the CPU, measured both ways: for one impact the array
+    The layout is only a matter of speed on the CPU, measured both ways (at width one the numbers
+    are the same to the bit; under vmap the layouts round differently): for one impact the array
     makes every RK stage a few vector operations instead of three times as many scalar ones (2x
     faster at width one; a Dopri8 step outside the solve loop, as in _locate, ~1 µs instead of
     ~60 µs); under vmap the tuple keeps each component a contiguous vector over the batch, and the

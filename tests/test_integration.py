@@ -216,3 +216,35 @@ def test_pull_off_separation_and_turn_inside_one_step_is_a_separation():
     assert bool(out.separated[0])
     assert float(out.s_end[0]) == pytest.approx(s_c, abs=1e-9)
     assert float(out.v_end[0]) == pytest.approx(-np.sqrt(2 * surplus), rel=1e-3)
+
+
+def test_state_layout_and_the_alpha_s_shortcut_change_no_number(silica_pair):
+    """Two speed-only choices (integrator.Settings). The packed (3,) state, used for single impacts
+    (width one), against the tuple of batches: bit-identical at width one. (Under vmap at other
+    widths the two layouts round differently, ~1e-15 in a state, which at loose tolerance can tip a
+    step decision: so the packed layout is used at width one only.) And skipping the search for a
+    separation hidden behind a turning point, which the alpha_s rule cannot need (past s_s the pair
+    cannot turn back): bit-identical in a batch, also just below and above v_s."""
+    import jax.numpy as jnp
+
+    from dynamics import branch
+    from dynamics.integrator import Settings, contact_batch
+    from dynamics.scaling import impact_scales
+
+    p = silica_pair
+    v = jkr.sticking_velocity(p) * np.array([0.5, 1.0 - 1e-6, 1.0 + 1e-6, 1.01, 3.0, 1e3])
+    sc = impact_scales(p.R_eff, p.E_eff, p.m_eff, p.gamma, v)
+    args = (jnp.asarray(sc.kappa), jnp.asarray(v / sc.V), jnp.asarray(branch.point("alpha_s", sc.kappa)))
+    base = Settings(solver="Dopri8", rtol=1e-6, atol=1e-6)
+
+    def assert_same(out, ref):
+        for name, a, b in zip(out._fields, out, ref):
+            if name != "samples":
+                assert np.array_equal(np.asarray(a), np.asarray(b)), name
+
+    ref = contact_batch(*args, base)
+    assert_same(contact_batch(*args, base._replace(hidden_turns=False)), ref)
+    assert list(np.asarray(ref.separated)) == [False, False, True, True, True, True]
+    for i in range(v.size):
+        one = tuple(x[i:i + 1] for x in args)
+        assert_same(contact_batch(*one, base._replace(packed=True, hidden_turns=False)), contact_batch(*one, base))
