@@ -127,14 +127,16 @@ def _last_step_bound(sol):
     return -jnp.minimum(MAX_STEP, sol.ts[-1])
 
 
-def _locate(y_base, kappa, residual, rate, settings: Settings, lower, guess=None, iterations: int = 4):
+def _locate(y_base, kappa, residual, rate, settings: Settings, lower, guess=None):
     """The step h in [lower, 0] with residual(step(y_base, h)) = 0; returns (h, state).
 
     Newton's method with the derivative ``rate`` (d residual/dτ from the vector field), kept inside
     a bracket that each evaluation narrows, bisecting whenever Newton would leave it: a solver step
-    that overshoots the event by far (loose tolerances) cannot send it astray. A fixed iteration
-    count keeps the function branch-free under vmap; from the linear guess it converges
-    quadratically."""
+    that overshoots the event by far (loose tolerances) cannot send it astray. It iterates until
+    Newton's next correction is at rounding level (``_CONVERGED`` of the bracket) and returns the
+    last evaluated step, so the state is a solver step and lies on the event to rounding. From the
+    linear guess that takes 2–3 evaluations at rtol 1e-12 to 1e-9 (measured), more at loose
+    tolerances, where the bracket is wide; under vmap the loop runs until every member is done."""
     term, solver = diffrax.ODETerm(_vector_field), SOLVERS[settings.solver]()
     solver_state = solver.init(term, 0.0, 1.0, y_base, kappa)
 
@@ -145,17 +147,36 @@ def _locate(y_base, kappa, residual, rate, settings: Settings, lower, guess=None
         r = rate(y)
         return h - residual(y) / jnp.where(r == 0.0, 1.0, r)
 
-    lo, hi = lower, jnp.zeros_like(lower)
-    g_hi = residual(y_base)
-    h = jnp.clip(newton(hi, y_base) if guess is None else guess, lo, hi)
-    for _ in range(iterations):
+    def evaluate(carry):
+        h, lo, hi, g_hi, _, _, correction, _, count = carry
         y = step(h)
         g = residual(y)
         like_hi = jnp.sign(g) == jnp.sign(g_hi)
         hi, g_hi, lo = jnp.where(like_hi, h, hi), jnp.where(like_hi, g, g_hi), jnp.where(like_hi, lo, h)
         candidate = newton(h, y)
-        h = jnp.where((candidate >= lo) & (candidate <= hi), candidate, 0.5 * (lo + hi))  # converged: stays put
-    return h, step(h)
+        following = jnp.where((candidate >= lo) & (candidate <= hi), candidate, 0.5 * (lo + hi))
+        return following, lo, hi, g_hi, y, h, jnp.abs(following - h), correction, count + 1
+
+    def unfinished(carry):
+        *_, correction, previous, count = carry
+        scale = -lower  # the bracket's first width, at most MAX_STEP
+        # done: a correction at rounding level, or a tiny one that no longer shrinks (the residual's
+        # own rounding, divided by a small rate, e.g. a slow separation)
+        done = (correction <= _CONVERGED * scale) | ((correction <= _STALLED * scale) & (correction > 0.9 * previous))
+        return (count == 0) | (~done & (count < _MAX_EVALUATIONS))
+
+    hi = jnp.zeros_like(lower)
+    first = jnp.clip(newton(hi, y_base) if guess is None else guess, lower, hi)
+    start = (first, lower, hi, residual(y_base), y_base, first, jnp.full_like(lower, jnp.inf), jnp.full_like(lower, jnp.inf), 0)
+    _, _, _, _, y, h, *_ = jax.lax.while_loop(unfinished, evaluate, start)
+    return h, y
+
+
+#: Newton has converged when its next correction is below this fraction of the bracket (steps are
+#: at most MAX_STEP long, so this is ~1e-16 in τ); the evaluation cap only matters if it never does.
+_CONVERGED = 1e-15
+_STALLED = 1e-10
+_MAX_EVALUATIONS = 24
 
 
 def _state(s, v, packed: bool):

@@ -248,3 +248,15 @@ def test_state_layout_and_the_alpha_s_shortcut_change_no_number(silica_pair):
     for i in range(v.size):
         one = tuple(x[i:i + 1] for x in args)
         assert_same(contact_batch(*one, base._replace(packed=True, hidden_turns=False)), contact_batch(*one, base))
+
+
+@pytest.mark.parametrize("rule", ["alpha_s", "pull_off"])
+def test_events_are_located_to_rounding_even_at_loose_tolerance(silica_pair, rule):
+    """Found by measuring: with a fixed four Newton evaluations, a loose tolerance's wide bracket left
+    the maximum compression unconverged, and setting v = 0 there dropped up to 82 % of the kinetic
+    energy of slow, sticking impacts (energy_drift, rtol 1e-4). Newton now runs to convergence, so
+    the energy error is the solver's own, of the order of its tolerance."""
+    v = jkr.sticking_velocity(silica_pair, rule) * np.concatenate([np.geomspace(0.3, 0.9999, 40), np.geomspace(1.0001, 1e4, 40)])
+    r = simulate_impacts(silica_pair, v, rtol=1e-4, atol=1e-4, separation=rule)
+    kinetic = 0.5 * silica_pair.m_eff * v**2
+    assert np.max(np.abs(r.energy_drift) / kinetic) < 1e-2
