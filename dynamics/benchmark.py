@@ -420,7 +420,8 @@ def targets(rows: list[Row]) -> list[dict]:
         best = min(verlet, key=lambda r: r.max_de_n)
         value = best.seconds_per_impact / batch.seconds_per_impact
         out.append(dict(target="batch per impact vs velocity Verlet (its most accurate row)", goal=1000, measured=value,
-                        met=bool(value >= 1000), note=f"Verlet reaches only |de_n| = {best.max_de_n:.1e}", fast=batch.setting, slow=best.setting))
+                        met=bool(value >= 1000), note=f"Verlet reaches only |de_n| = {best.max_de_n:.1e}",
+                        fast=f"{batch.method}, {batch.setting}", slow=f"{best.method}, {best.setting}"))
     b9 = _best(rows, "diffrax ", "batch", 1e-9)
     if b9:
         out.append(dict(target="batch cost per impact at |de_n| <= 1e-9 [us]", goal=20.0, measured=1e6 * b9.seconds_per_impact,

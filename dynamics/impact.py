@@ -215,7 +215,9 @@ def simulate_impacts(
         bad = np.flatnonzero(~sol["ok"])
         raise IntegrationError(
             f"the solver failed for {bad.size} of {v.size} impacts (first: index {bad[0]}, v_impact = {v[bad[0]]:.6g} m/s, "
-            f"{pair_list[bad[0]]}); raise max_steps (now {max_steps}) or loosen rtol/atol"
+            f"{pair_list[bad[0]]}); if it ran out of steps, raise max_steps "
+            f"(now {max_steps}) or loosen rtol/atol; if they are very loose (now rtol = {rtol:g}), tighten them: one long step "
+            f"back from a step end can then miss an event"
         )
     zeta = np.array([regime.transition_parameter(p) for p in distinct.values()])[which]
     regimes = np.array([regime.regime(p) for p in distinct.values()])[which]

@@ -77,7 +77,7 @@ class ContactSolution(NamedTuple):
     v_end: jax.Array
     t_end: jax.Array
     separated: jax.Array  # True: separation event; False: bound (stuck) pair
-    ok: jax.Array  # both phases ended on an event, without solver failure
+    ok: jax.Array  # both phases ended on an event, without solver failure, and every event was located
     steps: jax.Array  # accepted steps, both phases
     samples: tuple[jax.Array, jax.Array, jax.Array]  # (s, v, t̃), shape (2·samples,) each
 
@@ -135,8 +135,9 @@ def _locate(y_base, kappa, residual, rate, settings: Settings, lower, guess=None
     that overshoots the event by far (loose tolerances) cannot send it astray. It iterates until
     Newton's next correction is at rounding level (``_CONVERGED`` of the bracket) and returns the
     last evaluated step, so the state is a solver step and lies on the event to rounding. From the
-    linear guess that takes 2–3 evaluations at rtol 1e-12 to 1e-9 (measured), more at loose
-    tolerances, where the bracket is wide; under vmap the loop runs until every member is done."""
+    linear guess that takes 2–5 evaluations at rtol 1e-12 to 1e-9 (measured), more at loose
+    tolerances, where the bracket is wide; under vmap the loop runs until every member is done.
+    Also returns whether the event was located (see the end)."""
     term, solver = diffrax.ODETerm(_vector_field), SOLVERS[settings.solver]()
     solver_state = solver.init(term, 0.0, 1.0, y_base, kappa)
 
@@ -148,14 +149,14 @@ def _locate(y_base, kappa, residual, rate, settings: Settings, lower, guess=None
         return h - residual(y) / jnp.where(r == 0.0, 1.0, r)
 
     def evaluate(carry):
-        h, lo, hi, g_hi, _, _, correction, _, count = carry
+        h, lo, hi, g_hi, _, _, crossed, correction, _, count = carry
         y = step(h)
         g = residual(y)
         like_hi = jnp.sign(g) == jnp.sign(g_hi)
         hi, g_hi, lo = jnp.where(like_hi, h, hi), jnp.where(like_hi, g, g_hi), jnp.where(like_hi, lo, h)
         candidate = newton(h, y)
         following = jnp.where((candidate >= lo) & (candidate <= hi), candidate, 0.5 * (lo + hi))
-        return following, lo, hi, g_hi, y, h, jnp.abs(following - h), correction, count + 1
+        return following, lo, hi, g_hi, y, h, crossed | ~like_hi, jnp.abs(following - h), correction, count + 1
 
     def unfinished(carry):
         *_, correction, previous, count = carry
@@ -166,10 +167,17 @@ def _locate(y_base, kappa, residual, rate, settings: Settings, lower, guess=None
         return (count == 0) | (~done & (count < _MAX_EVALUATIONS))
 
     hi = jnp.zeros_like(lower)
+    g_base = residual(y_base)
     first = jnp.clip(newton(hi, y_base) if guess is None else guess, lower, hi)
-    start = (first, lower, hi, residual(y_base), y_base, first, jnp.full_like(lower, jnp.inf), jnp.full_like(lower, jnp.inf), 0)
-    _, _, _, _, y, h, *_ = jax.lax.while_loop(unfinished, evaluate, start)
-    return h, y
+    inf = jnp.full_like(lower, jnp.inf)
+    start = (first, lower, hi, g_base, y_base, first, lower == 0.0, inf, inf, 0)
+    _, _, _, _, y, h, crossed, *_ = jax.lax.while_loop(unfinished, evaluate, start)
+    # Located: the search saw the other side of the event, or Newton closed in from one side (its
+    # residual fell by ten orders, or below 1e-12). Neither holds when one long step back from the step end lands
+    # on the same side, as can happen at very loose tolerances: that is reported, not returned as
+    # an event.
+    located = crossed | (jnp.abs(residual(y)) <= jnp.maximum(1e-10 * jnp.abs(g_base), 1e-12))  # the state is O(1)
+    return h, y, located
 
 
 #: Newton has converged when its next correction is below this fraction of the bracket (steps are
@@ -217,7 +225,7 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
     force_rate = partial(_force_rate, kappa=kappa)
 
     loading = _solve_phase(y0, kappa, turned_back, settings)
-    h1, y_max = _locate(_final(loading), kappa, velocity, force_rate, settings, _last_step_bound(loading))
+    h1, y_max, located = _locate(_final(loading), kappa, velocity, force_rate, settings, _last_step_bound(loading))
     # The turning point is v = 0 by definition; zeroing the rounding residue (~1e-16) matters
     # because diffrax ends a solve at once when a Boolean event already holds at its start.
     y_max = _like(y_max, y_max[0], jnp.zeros_like(y_max[1]), y_max[2])
@@ -229,7 +237,8 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
     turned = base[1] > 0.0
     ending = lambda y: jnp.where(turned, y[1], y[0] - s_sep)  # noqa: E731
     ending_rate = lambda y: jnp.where(turned, force_rate(y), y[1])  # noqa: E731
-    h_end, y_end = _locate(base, kappa, ending, ending_rate, settings, lower)
+    h_end, y_end, located_end = _locate(base, kappa, ending, ending_rate, settings, lower)
+    located = located & located_end
     did_separate = ~turned & unloading.event_mask[0]
     if settings.hidden_turns:
         # A turning point below s_sep means the pair passed s_sep before turning, inside the step:
@@ -238,7 +247,10 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
         hidden = turned & (y_end[0] < s_sep)
         curvature = jnp.maximum(force_rate(y_end), 1e-300)  # d²s/dτ² > 0 at a turning point in tension
         back = -jnp.sqrt(2.0 * jnp.maximum(s_sep - y_end[0], 0.0) / curvature)
-        h_back, y_sep = _locate(y_end, kappa, lambda y: y[0] - s_sep, velocity, settings, lower - h_end, guess=back)
+        # (a zero-width bracket for the others: one evaluation, no search)
+        h_back, y_sep, located_back = _locate(y_end, kappa, lambda y: y[0] - s_sep, velocity, settings,
+                                              jnp.where(hidden, lower - h_end, 0.0), guess=back)
+        located = located & located_back
         y_end = jax.tree.map(partial(jnp.where, hidden), y_sep, y_end)
         h_end = h_end + jnp.where(hidden, h_back, 0.0)
         did_separate = did_separate | hidden
@@ -257,7 +269,7 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
         v_end=y_end[1],
         t_end=y_end[2],
         separated=did_separate,
-        ok=(loading.result == happened) & (unloading.result == happened),
+        ok=(loading.result == happened) & (unloading.result == happened) & located,
         steps=loading.stats["num_accepted_steps"] + unloading.stats["num_accepted_steps"],
         samples=samples,
     )

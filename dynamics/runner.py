@@ -7,8 +7,8 @@ What each request costs (docs/scenes.md):
   the contact time by quadrature for each impact;
 * ``trajectories``: the batch integrated with dense output, saved to ``trajectories.npz``;
 * ``figures``: the batch integration (for the e_n points) and dense output for at most three
-  representative impacts: in the batch itself for a sweep of one compiled chunk (one program
-  instead of two), else traced apart.
+  representative impacts: in the batch itself for a sweep of at most DENSE_FIGURE_SWEEP impacts
+  (one program instead of two), else traced apart.
 """
 
 from __future__ import annotations
@@ -24,8 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from . import figures, jkr, regime, report
-from .impact import CHUNK, ImpactResult, simulate_impacts
+from .impact import ImpactResult, simulate_impacts
 from .scene import Scene
+
+#: Sweeps of at most this many impacts take the figures' dense output from the batch (see run_scene).
+DENSE_FIGURE_SWEEP = 32
 
 
 @dataclass
@@ -82,10 +85,12 @@ def run_scene(scene: Scene, out_dir: str | Path | None = None, *, progress: bool
     pair, rule, v = scene.pair, scene.separation, scene.velocities
     run = SceneRun(scene, jkr.jkr_constants(pair), jkr.impact_outcomes(pair, v, rule))
     options = dict(gap=scene.gap, separation=rule, rtol=scene.rtol, atol=scene.atol, solver=scene.solver, max_steps=scene.max_steps)
-    # Figures need dense output for three impacts. A sweep of one chunk gets it for all its impacts in
-    # the batch itself: the same steps and numbers, a few kB more, and one compiled program instead of
-    # two (the second compile was a third of a fresh default run). Longer sweeps trace three apart.
-    dense = scene.wants("trajectories") or (scene.wants("figures") and v.size <= CHUNK)
+    # Figures need dense output for three impacts. A short sweep gets it for all its impacts in the
+    # batch itself: the same steps and numbers, and one compiled program instead of two (the second
+    # compile was a third of a fresh default run). But dense output holds the solver's data of every
+    # step up to max_steps, ~4 MB an impact (measured: 512 impacts, 0.8 s and 2 GB instead of 24 ms
+    # and 0.4 GB), so longer sweeps trace their three apart.
+    dense = scene.wants("trajectories") or (scene.wants("figures") and v.size <= DENSE_FIGURE_SWEEP)
     if any(scene.wants(r) for r in ("verification", "trajectories", "figures")):
         run.result = simulate_impacts(pair, v, trajectory=dense, progress=progress, **options)
     if scene.wants("verification"):

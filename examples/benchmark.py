@@ -8,7 +8,8 @@ import sys
 
 from dynamics.benchmark import run_benchmark
 
-args = [a for a in sys.argv[1:] if a != "--quick"]
-out = args[0] if args else "benchmark"
-run_benchmark(out, quick="--quick" in sys.argv)
-print(open(f"{out}/benchmark.md").read())
+if __name__ == "__main__":  # the LAMMPS rows run in a spawned process, which imports this file again
+    args = [a for a in sys.argv[1:] if a != "--quick"]
+    out = args[0] if args else "benchmark"
+    run_benchmark(out, quick="--quick" in sys.argv)
+    print(open(f"{out}/benchmark.md").read())

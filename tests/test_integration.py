@@ -260,3 +260,11 @@ def test_events_are_located_to_rounding_even_at_loose_tolerance(silica_pair, rul
     r = simulate_impacts(silica_pair, v, rtol=1e-4, atol=1e-4, separation=rule)
     kinetic = 0.5 * silica_pair.m_eff * v**2
     assert np.max(np.abs(r.energy_drift) / kinetic) < 1e-2
+
+
+def test_an_event_the_step_back_misses_is_an_error_not_a_result(silica_pair):
+    """Found by review: at rtol 1e-3 one long RK step back from the unloading's step end landed on
+    the same side of the turning point, and the 'event' returned was the bracket's end, with an
+    energy error of ~1e3 kinetic energies. Such a search is now reported."""
+    with pytest.raises(IntegrationError, match="tighten"):
+        simulate_impact(silica_pair, 0.4 * jkr.sticking_velocity(silica_pair), rtol=1e-3, atol=1e-3)
