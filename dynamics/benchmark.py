@@ -391,11 +391,15 @@ def run_benchmark(out: str | Path = "benchmark", quick: bool = False) -> dict:
 
 
 def _best(rows, method, mode, limit):
-    """Fastest row of method (a name, or a prefix ending in a space: "diffrax " is every diffrax
-    solver) and mode whose error is within limit (None if none is)."""
-    fits = [r for r in rows if (r.method.startswith(method) if method.endswith(" ") else r.method == method)
+    """Fastest row of method (a name, or its first word: "diffrax" is every diffrax solver) and mode
+    whose error is within limit (None if none is)."""
+    fits = [r for r in rows if (r.method == method or r.method.startswith(method + " "))
             and r.mode == mode and r.max_de_n <= limit]
     return min(fits, key=lambda r: r.seconds_per_impact) if fits else None
+
+
+def _label(row: Row | None) -> str | None:
+    return f"{row.method}, {row.setting}" if row else None
 
 
 def targets(rows: list[Row]) -> list[dict]:
@@ -406,26 +410,26 @@ def targets(rows: list[Row]) -> list[dict]:
         a, b = _best(rows, *fast, limit), _best(rows, *slow, limit)
         value = b.seconds_per_impact / a.seconds_per_impact if a and b else float("nan")
         why = "" if a and b else f"no {('fast' if not a else 'reference')} row reaches |de_n| <= {limit:g}"
-        out.append(dict(target=name, goal=goal, measured=value, met=bool(value >= goal), note=why or f"{a.method}, {a.setting}",
-                        fast=f"{a.method}, {a.setting}" if a else None, slow=f"{b.method}, {b.setting}" if b else None))
+        out.append(dict(target=name, goal=goal, measured=value, met=bool(value >= goal), note=why or _label(a),
+                        fast=_label(a), slow=_label(b)))
 
     # the fast side is the best diffrax solver at that error, the slow side DOP853's cheapest setting reaching it
-    ratio("single impact vs scipy DOP853 (|de_n| <= 1e-8)", ("diffrax ", "single"), ("scipy DOP853", "single"), 50)
-    ratio("batch per impact vs scipy DOP853 one by one", ("diffrax ", "batch"), ("scipy DOP853", "single"), 200)
+    ratio("single impact vs scipy DOP853 (|de_n| <= 1e-8)", ("diffrax", "single"), ("scipy DOP853", "single"), 50)
+    ratio("batch per impact vs scipy DOP853 one by one", ("diffrax", "batch"), ("scipy DOP853", "single"), 200)
     # not the Python API: the FMU's C core through its own C driver, for what compiled code does with one impact
     ratio("single impact, FMU C core (C driver, no Python) vs scipy DOP853", ("FMU C core", "C"), ("scipy DOP853", "single"), 50)
     verlet = [r for r in rows if r.method == "velocity Verlet"]
-    batch = _best(rows, "diffrax ", "batch", 1e-8)
+    batch = _best(rows, "diffrax", "batch", 1e-8)
     if verlet and batch:
         best = min(verlet, key=lambda r: r.max_de_n)
         value = best.seconds_per_impact / batch.seconds_per_impact
         out.append(dict(target="batch per impact vs velocity Verlet (its most accurate row)", goal=1000, measured=value,
                         met=bool(value >= 1000), note=f"Verlet reaches only |de_n| = {best.max_de_n:.1e}",
-                        fast=f"{batch.method}, {batch.setting}", slow=f"{best.method}, {best.setting}"))
-    b9 = _best(rows, "diffrax ", "batch", 1e-9)
+                        fast=_label(batch), slow=_label(best)))
+    b9 = _best(rows, "diffrax", "batch", 1e-9)
     if b9:
         out.append(dict(target="batch cost per impact at |de_n| <= 1e-9 [us]", goal=20.0, measured=1e6 * b9.seconds_per_impact,
-                        met=bool(1e6 * b9.seconds_per_impact <= 20.0), note=f"{b9.method}, {b9.setting}", fast=b9.setting, slow=None))
+                        met=bool(1e6 * b9.seconds_per_impact <= 20.0), note=_label(b9), fast=b9.setting, slow=None))
     c9 = _best(rows, "FMU C core", "C", 1e-9)
     if c9:
         out.append(dict(target="FMU C core, one collision at |de_n| <= 1e-9 [us]", goal=20.0, measured=1e6 * c9.seconds_per_impact,

@@ -127,6 +127,23 @@ def _last_step_bound(sol):
     return -jnp.minimum(MAX_STEP, sol.ts[-1])
 
 
+class _Search(NamedTuple):
+    """The loop state of _locate: the next step length to try and the bracket, the last evaluated
+    step (h, its state y and residual g), and the last two Newton corrections."""
+
+    following: jax.Array
+    lo: jax.Array
+    hi: jax.Array
+    g_hi: jax.Array
+    h: jax.Array
+    y: object
+    g: jax.Array
+    crossed: jax.Array
+    correction: jax.Array
+    previous: jax.Array
+    count: jax.Array | int
+
+
 def _locate(y_base, kappa, residual, rate, settings: Settings, lower, guess=None):
     """The step h in [lower, 0] with residual(step(y_base, h)) = 0; returns (h, state).
 
@@ -148,40 +165,42 @@ def _locate(y_base, kappa, residual, rate, settings: Settings, lower, guess=None
         r = rate(y)
         return h - residual(y) / jnp.where(r == 0.0, 1.0, r)
 
-    def evaluate(carry):
-        h, lo, hi, g_hi, _, _, crossed, correction, _, count = carry
-        y = step(h)
+    def evaluate(c: _Search) -> _Search:
+        y = step(c.following)
         g = residual(y)
-        like_hi = jnp.sign(g) == jnp.sign(g_hi)
-        hi, g_hi, lo = jnp.where(like_hi, h, hi), jnp.where(like_hi, g, g_hi), jnp.where(like_hi, lo, h)
-        candidate = newton(h, y)
+        like_hi = jnp.sign(g) == jnp.sign(c.g_hi)
+        hi, g_hi, lo = (jnp.where(like_hi, c.following, c.hi), jnp.where(like_hi, g, c.g_hi),
+                        jnp.where(like_hi, c.lo, c.following))
+        candidate = newton(c.following, y)
         following = jnp.where((candidate >= lo) & (candidate <= hi), candidate, 0.5 * (lo + hi))
-        return following, lo, hi, g_hi, y, h, crossed | ~like_hi, jnp.abs(following - h), correction, count + 1
+        return _Search(following, lo, hi, g_hi, c.following, y, g, c.crossed | ~like_hi,
+                       jnp.abs(following - c.following), c.correction, c.count + 1)
 
-    def unfinished(carry):
-        *_, correction, previous, count = carry
+    def unfinished(c: _Search):
         scale = -lower  # the bracket's first width, at most MAX_STEP
         # done: a correction at rounding level, or a tiny one that no longer shrinks (the residual's
         # own rounding, divided by a small rate, e.g. a slow separation)
-        done = (correction <= _CONVERGED * scale) | ((correction <= _STALLED * scale) & (correction > 0.9 * previous))
-        return (count == 0) | (~done & (count < _MAX_EVALUATIONS))
+        done = (c.correction <= _CONVERGED * scale) | ((c.correction <= _STALLED * scale) & (c.correction > 0.9 * c.previous))
+        return (c.count == 0) | (~done & (c.count < _MAX_EVALUATIONS))
 
     hi = jnp.zeros_like(lower)
     g_base = residual(y_base)
     first = jnp.clip(newton(hi, y_base) if guess is None else guess, lower, hi)
     inf = jnp.full_like(lower, jnp.inf)
-    start = (first, lower, hi, g_base, y_base, first, lower == 0.0, inf, inf, 0)
-    _, _, _, _, y, h, crossed, *_ = jax.lax.while_loop(unfinished, evaluate, start)
+    # a zero-width bracket (nothing to search) counts as crossed
+    end = jax.lax.while_loop(unfinished, evaluate, _Search(first, lower, hi, g_base, first, y_base, g_base, lower == 0.0, inf, inf, 0))
     # Located: the search saw the other side of the event, or Newton closed in from one side (its
-    # residual fell by ten orders, or below 1e-12). Neither holds when one long step back from the step end lands
-    # on the same side, as can happen at very loose tolerances: that is reported, not returned as
-    # an event.
-    located = crossed | (jnp.abs(residual(y)) <= jnp.maximum(1e-10 * jnp.abs(g_base), 1e-12))  # the state is O(1)
-    return h, y, located
+    # residual fell by ten orders, or below 1e-12: the state is O(1)). Neither holds when one long
+    # step back from the step end lands on the same side, as can happen at very loose tolerances:
+    # that is reported, not returned as an event.
+    located = end.crossed | (jnp.abs(end.g) <= jnp.maximum(1e-10 * jnp.abs(g_base), 1e-12))
+    return end.h, end.y, located
 
 
-#: Newton has converged when its next correction is below this fraction of the bracket (steps are
-#: at most MAX_STEP long, so this is ~1e-16 in τ); the evaluation cap only matters if it never does.
+
+#: Newton has converged when its next correction is below _CONVERGED of the bracket (steps are at
+#: most MAX_STEP long, so this is ~1e-16 in τ), or has stalled below _STALLED of it; the evaluation
+#: cap only matters if neither happens.
 _CONVERGED = 1e-15
 _STALLED = 1e-10
 _MAX_EVALUATIONS = 24
