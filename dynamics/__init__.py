@@ -1,44 +1,50 @@
 """jkr-impact: time-domain head-on impact of adhesive elastic spheres on the JKR branch.
 
-Conventions (docs/physics.md): SI units; ``gamma`` is the seed's surface energy, for which the
-pull-off force is Fc = 3·pi·gamma·R* (the work of adhesion is w = 2·gamma); the approach alpha is
-positive in compression and the force Fn positive when repulsive.
+Conventions (docs/physics.md): SI units; ``gamma`` is the surface energy for which the pull-off
+force is Fc = 3·pi·gamma·R* (Johnson, Kendall & Roberts 1971; the work of adhesion is w = 2·gamma);
+the approach alpha is positive in compression and the force Fn positive when repulsive.
+
+Importing the package is cheap: every name below is loaded on first use (PEP 562), and JAX is
+imported only when a simulation is asked for (:mod:`dynamics.executor`). The closed form, the
+bodies and the scenes need numpy alone.
 """
 
-import jax
+from __future__ import annotations
 
-from . import xla_cpu
+import importlib
+from importlib import metadata
 
-# Before any array is made, so before XLA's CPU backend starts: see dynamics.xla_cpu.
-xla_cpu.raise_small_loop_limit()
-xla_cpu.dispatch_inline()
-# float64 everywhere: set before any JAX array is made (float32 stalls errors near 1e-7).
-jax.config.update("jax_enable_x64", True)
+try:
+    __version__ = metadata.version("jkr-impact")
+except metadata.PackageNotFoundError:  # a source tree that was never installed
+    __version__ = "0+unknown"
 
-from .bodies import Material, Pair, Sphere, Wall  # noqa: E402
-from .impact import ImpactResult, IntegrationError, Trajectory, simulate_impact, simulate_impacts  # noqa: E402
-from .jkr import (  # noqa: E402
-    JKRConstants,
-    SEPARATION_RULES,
-    contact_radius,
-    contact_time,
-    force,
-    impact_outcomes,
-    jkr_constants,
-    approach,
-    pressure,
-    restitution,
-    sticking_velocity,
-    work_of_separation,
-)
-from .scene import Scene, SceneError, load_scene, parse_scene  # noqa: E402
-from . import hamaker, materials, oblique, regime  # noqa: E402
-from .validation import InputError  # noqa: E402
+#: Public name -> the submodule that defines it.
+_EXPORTS = {
+    **dict.fromkeys(("Material", "Sphere", "Wall", "Pair"), "bodies"),
+    **dict.fromkeys(("ImpactResult", "IntegrationError", "Trajectory", "simulate_impact", "simulate_impacts"), "impact"),
+    **dict.fromkeys(("JKRConstants", "SEPARATION_RULES", "contact_radius", "contact_time", "force", "impact_outcomes",
+                     "jkr_constants", "approach", "pressure", "restitution", "sticking_velocity", "work_of_separation"),
+                    "jkr"),
+    **dict.fromkeys(("Scene", "SceneError", "load_scene", "parse_scene"), "scene"),
+    "InputError": "validation",
+}
+#: Submodules reachable as attributes without an explicit import.
+_SUBMODULES = ("cache", "hamaker", "materials", "oblique", "regime")
 
-__all__ = [
-    "Material", "Sphere", "Wall", "Pair", "jkr_constants", "JKRConstants", "SEPARATION_RULES",
-    "force", "approach", "contact_radius", "pressure", "work_of_separation", "sticking_velocity",
-    "restitution", "contact_time", "impact_outcomes", "simulate_impact", "simulate_impacts",
-    "ImpactResult", "Trajectory", "IntegrationError", "Scene", "SceneError", "load_scene",
-    "parse_scene", "InputError", "hamaker", "materials", "oblique", "regime",
-]
+__all__ = [*_EXPORTS, *_SUBMODULES]
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

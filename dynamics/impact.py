@@ -12,138 +12,31 @@ phases of an impact:
 The free flights are solved exactly (alpha is linear in t: the solution of a force-free ODE, no
 approximation), so no solver time is spent on them; the contact phase and its events are
 integrated. The rebound velocity, the energy loss and every reported state come from the
-integrated state; the closed form (:mod:`dynamics.jkr`) sits beside them only for comparison.
-Scaling, integration and the outcome run as one compiled program (:mod:`dynamics.program`); this
-module checks the inputs, runs the program in chunks and builds the results.
+integrated state; the closed form (:mod:`dynamics.jkr`) sits beside them only for comparison,
+computed from the pair outside the compiled program. Scaling, integration and the outcome run as
+one compiled program (:mod:`dynamics.program`, run by :mod:`dynamics.executor`); this module checks
+the inputs and builds the results.
 """
 
 from __future__ import annotations
 
-import concurrent.futures
-import functools
-import hashlib
-import os
-import time
 import warnings
 from collections.abc import Sequence
-from importlib import metadata
-from dataclasses import dataclass, fields, replace
-from pathlib import Path
+from dataclasses import dataclass, replace
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
-from . import branch, jkr, program, regime
+from . import branch, executor, jkr, program, regime
 from . import validation as check
 from .bodies import Pair
+from .results import ImpactResult, IntegrationError, Trajectory
 from .scaling import Scales, impact_scales
 from .settings import SOLVER_NAMES, Settings
 
+__all__ = ["simulate_impact", "simulate_impacts", "ImpactResult", "IntegrationError", "Trajectory", "bound_oscillation"]
+
 #: The accurate setting: |e_n − closed form| ≤ 1e-9 over the documented range (docs/numerics.md).
 DEFAULT_SOLVER, DEFAULT_RTOL, DEFAULT_ATOL = "Dopri8", 1e-12, 1e-12
-#: Largest number of impacts in one compiled call; batches are padded to a power of two up to it,
-#: so the number of distinct compiled shapes stays small.
-CHUNK = 512
-
-
-class IntegrationError(RuntimeError):
-    """The solver failed (step limit reached, an event not found, or the energy balance lost): no result
-    is returned."""
-
-
-@dataclass(frozen=True)
-class Trajectory:
-    """Time history of one impact, SI units. Energies [J] are relative to the instant of contact:
-    ``kinetic + potential + dissipated`` is the impact kinetic energy throughout."""
-
-    t: np.ndarray
-    alpha: np.ndarray
-    alpha_dot: np.ndarray
-    Fn: np.ndarray
-    a: np.ndarray
-    kinetic: np.ndarray
-    potential: np.ndarray
-    dissipated: np.ndarray
-
-    @property
-    def energy(self) -> np.ndarray:
-        return self.kinetic + self.potential + self.dissipated
-
-    def alpha_at(self, t) -> np.ndarray:
-        """alpha at times ``t`` (within the trajectory) by cubic Hermite interpolation of the samples,
-        with alpha_dot as the slope: the force jumps sit on samples, so each piece is smooth."""
-        from scipy.interpolate import CubicHermiteSpline
-
-        keep = np.r_[True, np.diff(self.t) > 0]
-        return CubicHermiteSpline(self.t[keep], self.alpha[keep], self.alpha_dot[keep])(np.asarray(t, dtype=np.float64))
-
-
-@dataclass(frozen=True)
-class ImpactResult:
-    """Outcome of one impact (float fields) or of a batch (array fields, one entry per impact).
-
-    From the integrated state: ``e_n``, ``v_rebound`` [m/s], ``energy_loss`` [J] (kinetic energy
-    before minus after; the whole impact energy for a stuck pair), ``stuck``, the event times
-    ``t_contact``, ``t_max``, ``t_separation`` and ``contact_time`` [s] (inf when stuck),
-    ``alpha_max`` [m], ``force_max`` [N], ``a_max`` [m] at maximum compression, ``alpha_end`` [m]
-    (separation or turning point in tension), ``energy_drift`` [J] (the energy of the integrated
-    state along the branch, kinetic plus stored, minus its value at contact: the larger deviation of
-    the two event states, maximum compression and the end) and ``steps``. Closed form beside them: ``Ws``, ``e_n_closed``,
-    and the differences ``de_n = e_n − e_n_closed`` and ``dW = energy_loss − Ws`` (for rebounds).
-    ``zeta`` and ``regime`` say whether JKR contact applies (:mod:`dynamics.regime`).
-    """
-
-    v_impact: np.ndarray
-    separation: str
-    e_n: np.ndarray
-    v_rebound: np.ndarray
-    energy_loss: np.ndarray
-    kinetic_energy: np.ndarray
-    stuck: np.ndarray
-    t_contact: np.ndarray
-    t_max: np.ndarray
-    t_separation: np.ndarray
-    contact_time: np.ndarray
-    alpha_max: np.ndarray
-    force_max: np.ndarray
-    a_max: np.ndarray
-    alpha_end: np.ndarray
-    energy_drift: np.ndarray
-    steps: np.ndarray
-    Ws: np.ndarray
-    v_stick: np.ndarray
-    e_n_closed: np.ndarray
-    de_n: np.ndarray
-    dW: np.ndarray
-    #: DMT–JKR transition parameter (8.112) of each pair and its regime ("JKR", "transition",
-    #: "DMT", "Hertz"); the JKR model integrated here does not hold in the DMT regime.
-    zeta: np.ndarray
-    regime: np.ndarray
-    trajectory: Trajectory | tuple[Trajectory, ...] | None = None
-    #: Wall-clock seconds of the whole call: ``compile`` (0 when already compiled) and ``run``.
-    timing: dict | None = None
-
-    def __len__(self) -> int:
-        return int(np.size(self.v_impact))
-
-    def __getitem__(self, i: int) -> "ImpactResult":
-        """The i-th impact of a batch, as a result with float fields."""
-        values = {f.name: getattr(self, f.name) for f in fields(self)}
-        batch_level = {"separation", "trajectory", "timing"}
-        out = {k: np.asarray(v)[i].item() for k, v in values.items() if k not in batch_level}
-        traj = self.trajectory[i] if isinstance(self.trajectory, tuple) else None
-        return ImpactResult(**out, separation=self.separation, trajectory=traj, timing=self.timing)
-
-    def as_dict(self) -> dict:
-        """Plain Python values (lists for batches), JSON-ready except that inf stays inf."""
-        out = {}
-        for f in fields(self):
-            if f.name in ("trajectory", "timing"):
-                continue
-            v = getattr(self, f.name)
-            out[f.name] = v if isinstance(v, str) else np.asarray(v).tolist()
-        return out
 
 
 def simulate_impact(
@@ -196,7 +89,8 @@ def simulate_impacts(
 
     ``pairs`` is one pair or a sequence; ``v_impact`` a 1-D array of speeds [m/s]. One pair with
     many speeds, many pairs at one speed, or equal-length sequences of both. Other arguments as
-    for :func:`simulate_impact`; ``progress`` shows a progress bar over compiled chunks.
+    for :func:`simulate_impact`; ``progress`` says on stderr when a program is compiled and shows a
+    progress bar over the chunks of a long batch.
     """
     pair_list, v = _broadcast_inputs(pairs, v_impact)
     return _simulate(pair_list, v, gap, separation, rtol, atol, solver, trajectory, samples, max_steps, progress)
@@ -212,8 +106,6 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
         raise check.InputError(f"samples = {samples!r} is not valid for a trajectory; valid range: integer ≥ 2")
     settings = _settings(solver, rtol, atol, max_steps, samples if trajectory else 0, separation=separation,
                          hidden_turns=separation == "pull_off")  # see integrator.contact for hidden_turns
-    if not jax.config.jax_enable_x64:
-        raise RuntimeError("jax_enable_x64 was switched off after importing dynamics; this solver runs in float64 only")
 
     # the pairs' properties once per distinct pair (a sweep of one pair has one), then per impact
     distinct = {id(p): p for p in pair_list}
@@ -223,15 +115,22 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
     inputs = np.empty((v.size, len(program.INPUTS)))
     inputs[:, :4], inputs[:, 4], inputs[:, 5] = properties, v, gap
     timing = {"compile": 0.0, "run": 0.0}
-    rows, dense = _run_chunked(inputs, settings, progress, timing)
-    col = functools.partial(program.column, rows)
-    failed, unbalanced = col("ok") == 0.0, ~(col("energy_error") <= ENERGY_ERROR_LIMIT)  # NaN counts as lost
+    notify = _tell_stderr if progress else None
+    rows, dense = executor.run(inputs, settings, progress=progress, timing=timing, notify=notify)
+    values = dict(zip(program.RESULTS, np.ascontiguousarray(rows[:, :len(program.RESULTS)].T)))
+    constants = [jkr.jkr_constants(p) for p in distinct.values()]
+    Ws = np.array([c.work_of_separation(separation) for c in constants])[which]
+    v_stick = np.array([c.sticking_velocity(separation) for c in constants])[which]
+    values.update(closed_form_beside(v, values, Ws, v_stick))
+    failed = program.column(rows, "ok") == 0.0
+    energy_error = np.abs(values["energy_drift"]) / np.maximum(values["kinetic_energy"], Ws)
+    unbalanced = ~(energy_error <= ENERGY_ERROR_LIMIT)  # NaN counts as lost
     if (failed | unbalanced).any():  # one test for the common case, then the first reason that holds
         _raise_for(failed, v, pair_list, lambda i: f"the solver failed; if it ran out of steps, raise max_steps "
                    f"(now {max_steps}) or loosen rtol/atol; if they are very loose (now rtol = {rtol:g}), tighten them: one "
                    "long step back from a step end can then miss an event")
         _raise_for(unbalanced, v, pair_list, lambda i: f"the solver lost the energy balance: its integrated energy is off "
-                   f"by {col('energy_error')[i]:.2g} of the impact's energy max(KE, Ws) (valid: at most {ENERGY_ERROR_LIMIT:g}); "
+                   f"by {energy_error[i]:.2g} of the impact's energy max(KE, Ws) (valid: at most {ENERGY_ERROR_LIMIT:g}); "
                    f"tighten rtol/atol (now rtol = {rtol:g}, atol = {atol:g})")
     zeta = np.array([regime.transition_parameter(p) for p in distinct.values()])
     regimes = [regime.regime(p) for p in distinct.values()]
@@ -241,22 +140,36 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
         warnings.warn(f"{np.sum(dmt)} of {len(pair_list)} pairs are in the DMT regime (first: index {i}, "
                       f"zeta = {zeta[which][i]:.3g}), where the JKR model integrated here does not hold",
                       regime.DMTRegimeWarning, stacklevel=3)
-    if single:  # floats: one transfer of the row, no per-field numpy scalars
-        values = dict(zip(program.RESULTS, rows[0, :len(program.RESULTS)].tolist()))
-        values.update(v_impact=float(v[0]), stuck=values["stuck"] != 0.0, steps=int(values["steps"]), zeta=float(zeta[0]),
-                      regime=regimes[0])
-    else:
-        # one copy: each field its own contiguous, writable array, not a view into the rows
-        values = dict(zip(program.RESULTS, np.ascontiguousarray(rows[:, :len(program.RESULTS)].T)))
-        values.update(v_impact=v, stuck=values["stuck"] != 0.0, steps=values["steps"].astype(np.int64), zeta=zeta[which],
-                      regime=np.array(regimes)[which])
+    values.update(v_impact=v, stuck=values["stuck"] != 0.0, steps=values["steps"].astype(np.int64), zeta=zeta[which],
+                  regime=np.array(regimes)[which])
+    if single:  # floats
+        values = {name: value[0].item() for name, value in values.items()}
     result = ImpactResult(separation=separation, timing=timing, **values)
     if settings.samples:
         scales = [Scales(**dict(zip(program.SCALES, row))) for row in
-                  zip(*(col(name).tolist() for name in program.SCALES))]
+                  zip(*(program.column(rows, name).tolist() for name in program.SCALES))]
         traced = [_trajectory(result if single else result[i], dense[i], scales[i], properties[i, 2], gap) for i in range(v.size)]
         result = replace(result, trajectory=traced[0] if single else tuple(traced))
     return result
+
+
+def closed_form_beside(v: np.ndarray, integrated: dict[str, np.ndarray], Ws: np.ndarray,
+                       v_stick: np.ndarray) -> dict[str, np.ndarray]:
+    """The closed form set beside integrated impacts at speeds ``v``, from their pairs' work of
+    separation ``Ws`` and sticking velocity ``v_stick`` (JKR 1971; Thornton & Ning 1998): ``Ws``,
+    ``v_stick``, ``e_n_closed`` = [1 − (v_s/v)²]^½ (8.122), ``de_n`` = e_n − e_n_closed and, for
+    rebounds, ``dW`` = energy_loss − Ws; ``integrated`` holds the program's e_n, stuck and
+    energy_loss."""
+    e_n_closed = jkr.restitution_at(v, v_stick)
+    separated = integrated["stuck"] == 0.0
+    return dict(Ws=Ws, v_stick=v_stick, e_n_closed=e_n_closed, de_n=integrated["e_n"] - e_n_closed,
+                dW=np.where(separated, integrated["energy_loss"] - Ws, 0.0))
+
+
+def _tell_stderr(message: str) -> None:
+    import sys
+
+    print(f"jkr-impact: {message} ...", file=sys.stderr, flush=True)
 
 
 #: Largest energy error of a result, as a fraction of its impact's energy max(KE, Ws); a larger one
@@ -302,103 +215,6 @@ def _settings(solver, rtol, atol, max_steps, samples: int, **given) -> Settings:
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 16:
         raise check.InputError(f"max_steps = {max_steps!r} is not valid; valid range: integer ≥ 16")
     return Settings(solver=solver, rtol=rtol, atol=atol, max_steps=max_steps, samples=samples, **given)
-
-
-#: Folder for exported (traced and lowered) programs, or None: tracing the solver costs seconds,
-#: so the CLI keeps them on disk next to JAX's compilation cache (see dynamics.cli).
-PROGRAM_CACHE: Path | None = None
-
-
-@functools.cache
-def _executable(width: int, settings: Settings):
-    """The impact program compiled ahead of time for ``width`` impacts, and its compile seconds.
-
-    With PROGRAM_CACHE set, the traced program is stored there (jax.export) and read back on later
-    runs, which then skip tracing; with JAX's persistent cache on, compiling becomes a load too."""
-    spec = jax.ShapeDtypeStruct((width, len(program.INPUTS)), jnp.float64)
-    start = time.perf_counter()
-    if PROGRAM_CACHE is None:
-        executable = program.impacts.lower(spec, settings).compile()
-    else:
-        executable = jax.jit(_exported_program(width, settings, spec).call).lower(spec).compile()
-    return executable, time.perf_counter() - start
-
-
-def _exported_program(width: int, settings: Settings, spec):
-    from jax import export
-
-    source = b"".join(Path(__file__).with_name(name).read_bytes() for name in program.SOURCES)
-    # the libraries the program is traced from (a stored program is never re-traced to notice them)
-    versions = [metadata.version(name) for name in ("jax", "jaxlib", "diffrax", "equinox", "optimistix", "lineax")]
-    key = hashlib.sha256(repr((versions, width, settings)).encode() + source).hexdigest()[:32]
-    path = PROGRAM_CACHE / f"impact-{key}.jaxexport"
-    if path.exists():
-        try:
-            return export.deserialize(bytearray(path.read_bytes()))
-        except Exception:  # a damaged or foreign file: trace again and replace it
-            pass
-    exported = export.export(jax.jit(functools.partial(program.impacts, settings=settings)))(spec)
-    PROGRAM_CACHE.mkdir(parents=True, exist_ok=True)
-    partial_path = path.with_suffix(f".{os.getpid()}.tmp")
-    partial_path.write_bytes(exported.serialize())
-    os.replace(partial_path, path)
-    return exported
-
-
-def _run_chunked(inputs: np.ndarray, settings: Settings, progress: bool, timing: dict) -> tuple[np.ndarray, np.ndarray | None]:
-    """Run the compiled program over the rows of ``inputs`` in chunks of at most CHUNK impacts,
-    each padded to a power of two; returns the rows of program.COLUMNS and the dense samples (or
-    None), in the order of ``inputs``.
-
-    Chunks run on a thread pool, one per core: XLA's CPU loops use one core per call, and a
-    compiled call releases the GIL. Impacts are sorted by their dimensionless parameters first, so
-    that a chunk holds impacts of similar cost (a vmapped solve runs as long as its slowest member)."""
-    n = inputs.shape[0]
-    if n > CHUNK:
-        sc = impact_scales(*inputs[:, :5].T)
-        order = np.lexsort((inputs[:, 4] / sc.V, sc.kappa))
-    else:  # one chunk: nothing to group
-        order = np.arange(n)
-    chunks = [order[lo:lo + CHUNK] for lo in range(0, n, CHUNK)]
-    jobs = []
-    for idx in chunks:  # one width for all chunks of a long sweep: its length never forces a compile
-        width = CHUNK if len(chunks) > 1 else 1 << (idx.size - 1).bit_length()
-        compiled = _executable.cache_info().currsize
-        executable, seconds = _executable(width, settings._replace(packed=width == 1))  # see integrator._state
-        if _executable.cache_info().currsize > compiled:
-            timing["compile"] += seconds
-        pad = idx if width == idx.size else np.concatenate([idx, np.full(width - idx.size, idx[-1])])  # repeat the last
-        jobs.append((executable, pad))
-
-    def run(job):
-        executable, pad = job
-        return [np.asarray(x) for x in executable(inputs[pad])]  # numpy in: a compiled call takes it as is
-
-    start = time.perf_counter()
-    if len(jobs) == 1:  # no pool for one chunk: its start-up would cost more than it saves
-        pieces = [run(jobs[0])]
-    else:
-        with concurrent.futures.ThreadPoolExecutor(max_workers=min(len(chunks), os.cpu_count() or 1)) as pool:
-            results = pool.map(run, jobs)
-            if progress:
-                from tqdm import tqdm
-
-                results = tqdm(results, total=len(chunks), unit="chunk", desc=f"{n} impacts")
-            pieces = list(results)
-    timing["run"] += time.perf_counter() - start
-    if n <= CHUNK:
-        merged = [x[:n] for x in pieces[0]]
-    else:
-        merged = [_unsort(order, [idx.size for idx in chunks], [p[i] for p in pieces]) for i in range(len(pieces[0]))]
-    return merged[0], (merged[1] if settings.samples else None)
-
-
-def _unsort(order: np.ndarray, sizes: list[int], parts: list[np.ndarray]) -> np.ndarray:
-    """The chunks' values (each cut to its impacts, without the padding) in the callers' order."""
-    sorted_values = np.concatenate([part[:size] for part, size in zip(parts, sizes)])
-    out = np.empty_like(sorted_values)
-    out[order] = sorted_values
-    return out
 
 
 def _trajectory(r: ImpactResult, samples: np.ndarray, sc: Scales, m: float, gap: float) -> Trajectory:
@@ -453,10 +269,12 @@ def bound_oscillation(pair: Pair, v_impact: float, periods: int = 10_000, *, sep
     sc = impact_scales(pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, v)
     k, v0 = float(sc.kappa), v / float(sc.V)
     period_tau, period_t = jkr.oscillation_period(k, v0, separation)
-    from .integrator import free_oscillation  # see dynamics.settings
-
     settings = _settings(solver, rtol, atol, max(4096, 200 * periods), 0, packed=True)
-    y, steps, ok = free_oscillation(jnp.asarray(k), jnp.asarray(v0), jnp.asarray(periods * period_tau), settings)
+    with executor.float64():
+        from .integrator import free_oscillation  # diffrax only when a program is traced (dynamics.settings)
+
+        y, steps, ok = free_oscillation(k, v0, periods * period_tau, settings)
+        y = np.asarray(y)
     if not bool(ok):
         raise IntegrationError(f"the solver failed within {settings.max_steps} steps")
     start = 0.5 * v0**2 + branch.potential(branch.point("contact", k), k)

@@ -13,10 +13,11 @@ of the stable branch, alpha = alpha_s, a = a_s; ``"pull_off"`` (LAMMPS ``pair_st
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 
 import numpy as np
-from scipy import integrate, optimize, special
 
 from . import branch
 from . import validation as check
@@ -199,6 +200,13 @@ def pull_off_force(pair: Pair) -> float:
 
 def jkr_constants(pair: Pair) -> JKRConstants:
     """All closed-form constants of ``pair``; see :class:`JKRConstants`."""
+    if not isinstance(pair, Pair):
+        raise check.InputError(f"pair = {pair!r} is not a Pair")
+    return _constants(pair)
+
+
+@lru_cache(maxsize=4096)  # a pair is immutable; batches ask for the constants of each distinct pair
+def _constants(pair: Pair) -> JKRConstants:
     A = jkr_length(pair.R_eff, pair.E_eff, pair.gamma)
     alpha0, F0, energy = A**2 / pair.R_eff, pair.E_eff * A**3 / pair.R_eff, _jkr_energy(pair)
     s = {name: branch.point(name, 1.0) for name in branch.CUBE_RATIO}
@@ -232,27 +240,38 @@ def sticking_velocity(pair: Pair, separation: str = "alpha_s") -> float:
 
 def restitution(pair: Pair, v_impact, separation: str = "alpha_s"):
     """Closed-form coefficient of restitution e_n = [1 − (v_s/v_ni)²]^½ (8.122); 0 if v_ni ≤ v_s."""
-    v = np.asarray(v_impact, dtype=np.float64)
-    vs = sticking_velocity(pair, separation)
-    return np.where(v > vs, np.sqrt(np.maximum((v - vs) * (v + vs), 0.0)) / v, 0.0)
+    return restitution_at(np.asarray(v_impact, dtype=np.float64), sticking_velocity(pair, separation))
 
 
-# --- quantities of one impact, by root finding and quadrature of the energy integral ---------
+def restitution_at(v, v_stick):
+    """e_n = [1 − (v_s/v)²]^½ (8.122) at speeds ``v`` for sticking velocities ``v_stick``
+    (broadcast together), written as sqrt((v − v_s)(v + v_s))/v so that it keeps full accuracy
+    near v_s; 0 where v ≤ v_s."""
+    return np.where(v > v_stick, np.sqrt(np.maximum((v - v_stick) * (v + v_stick), 0.0)) / np.where(v > 0, v, 1.0), 0.0)
+
+
+# --- quantities of impacts, vectorised: root finding and quadrature of the energy integral ---
 
 
 def max_compression_s(kappa, v0):
-    """s at the compression turning point, where Ũ(s) = Ũ(s_contact) + v0²/2 (dimensionless)."""
-    kappa, v0 = np.broadcast_arrays(np.asarray(kappa, float), np.asarray(v0, float))
-    out = np.empty(kappa.shape)
-    for i in np.ndindex(kappa.shape):
-        k, v = kappa[i], v0[i]
-        s_c = branch.point("contact", k)
-        level = branch.potential(s_c, k) + 0.5 * v * v
-        hi = max(2.0 * s_c, 1.0)
-        while branch.potential(hi, k) < level:
-            hi *= 2.0
-        out[i] = optimize.brentq(lambda s: branch.potential(s, k) - level, s_c, hi, xtol=1e-300, rtol=1e-15)
-    return out
+    """s at the compression turning point, where Ũ(s) = Ũ(s_contact) + v0²/2 (dimensionless);
+    vectorised over kappa and v0.
+
+    Newton's method from the right: on s³ ≥ 3κ (zero load and beyond) Ũ rises and is convex (Ũ'' =
+    8s²(6s⁶ − 14κs³ + 3κ²) > 0 for s³ > 2.1κ), and the root lies there, below the start
+    max((10κ)^(1/3), (15·level/4)^(1/10)), since Ũ(s) ≥ (4/15)s¹⁰ for s³ ≥ 10κ. So every iterate
+    stays to the right of the root and the iteration converges monotonically, quadratically at the end."""
+    kappa, v0 = np.broadcast_arrays(np.asarray(kappa, dtype=np.float64), np.asarray(v0, dtype=np.float64))
+    level = branch.potential(branch.point("contact", kappa), kappa) + 0.5 * v0 * v0
+    s = np.maximum(np.cbrt(10.0 * kappa), (3.75 * np.maximum(level, 0.0)) ** 0.1)
+    for _ in range(200):
+        slope = branch.force(s, kappa) * branch.approach_slope(s, kappa)  # dŨ/ds
+        step = (branch.potential(s, kappa) - level) / np.where(slope > 0.0, slope, 1.0)
+        step = np.where(slope > 0.0, np.maximum(step, 0.0), 0.0)  # from the right: never a step up
+        s = s - step
+        if np.all(step <= 4e-16 * s):
+            break
+    return s
 
 
 def _potential_drop_over_gap(s, b, kappa):
@@ -263,28 +282,61 @@ def _potential_drop_over_gap(s, b, kappa):
     return 8.0 / 15.0 * dd(10) - 8.0 / 3.0 * kappa * dd(7) + 2.0 * kappa**2 * dd(4)
 
 
-def contact_time(pair: Pair, v_impact: float, separation: str = "alpha_s") -> float:
+def _tanh_sinh(step: float = 1.0 / 32.0, reach: float = 3.3) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes in (0, 1) and weights of the tanh–sinh (double-exponential) rule on [0, 1]: exact to
+    rounding for integrands analytic inside the interval, however they behave at its ends."""
+    k = np.arange(-reach, reach + step / 2, step)
+    u = 0.5 * np.pi * np.sinh(k)
+    x = 0.5 * (1.0 + np.tanh(u))
+    w = 0.5 * step * 0.5 * np.pi * np.cosh(k) / np.cosh(u) ** 2
+    keep = (x > 0.0) & (x < 1.0)
+    return x[keep], w[keep]
+
+
+_NODES, _WEIGHTS = _tanh_sinh()
+
+
+def _contact_legs(kappa, v0, separation: str):
+    """Dimensionless contact time t̃ of impacts (kappa, v0) that separate: the energy integral
+    dt̃ = (dα̃/ds)·ds/|v|, |v| = sqrt(2(Ũ(s_max) − Ũ(s))), over loading (s_contact to s_max) and
+    unloading (s_max to s_sep).
+
+    On each leg s = lo + (s_max − lo)·sin²θ: the 1/sqrt(s_max − s) end becomes smooth, and so does
+    the lower end of a slow pull-off rebound, which nearly stops at s_c; the tanh–sinh rule in θ
+    then converges to rounding with a fixed set of nodes, for every impact at once."""
+    s_max = max_compression_s(kappa, v0)[..., None]
+    k = kappa[..., None]
+    theta = 0.5 * np.pi * _NODES
+    total = 0.0
+    for lo in (branch.point("contact", k), branch.point(separation, k)):
+        width = s_max - lo
+        s = lo + width * np.sin(theta) ** 2
+        integrand = branch.approach_slope(s, k) / np.sqrt(2.0 * _potential_drop_over_gap(s, s_max, k))
+        # ds/sqrt(s_max − s) = 2·sqrt(s_max − lo)·sinθ dθ, and dθ = (π/2)·dx
+        total = total + np.sqrt(width[..., 0]) * np.pi * ((integrand * np.sin(theta)) @ _WEIGHTS)
+    return total
+
+
+def contact_time(pair: Pair, v_impact, separation: str = "alpha_s"):
     """Duration of contact from alpha = 0 to separation [s], by quadrature of the energy integral
-    dt = dalpha/|alpha'| along the branch; inf when the pair sticks. Independent of any ODE solver:
-    used to check the time-domain integration."""
+    dt = dalpha/|alpha'| along the branch; inf where the pair sticks. Independent of any ODE solver:
+    used to check the time-domain integration. A float for a scalar speed, else an array; the whole
+    sweep is computed at once (:func:`_contact_legs`)."""
     separation_rule(separation)
-    v = check.real("v_impact", v_impact, low=0.0)
-    if v <= sticking_velocity(pair, separation):
-        return float("inf")
-    sc = impact_scales(pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, v)
-    k, v0 = float(sc.kappa), float(v / sc.V)
-    s_max = float(max_compression_s(k, v0))
-    s_start = branch.point("contact", k)
-    s_end = branch.point(separation, k)
+    scalar = np.ndim(v_impact) == 0
+    v = np.atleast_1d(check.real_array("v_impact", v_impact, low=0.0))
+    out = np.full(v.shape, np.inf)
+    rebound = v > sticking_velocity(pair, separation)
+    fast = v[rebound]
+    sc = impact_scales(pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, fast)
+    legs = [_contact_legs(sc.kappa[i:i + _BLOCK], fast[i:i + _BLOCK] / sc.V[i:i + _BLOCK], separation)
+            for i in range(0, fast.size, _BLOCK)]  # blocks bound the (impacts × nodes) arrays' memory
+    if legs:
+        out[rebound] = np.concatenate(legs) * sc.T
+    return float(out[0]) if scalar else out
 
-    def integrand(s):  # dα̃/ds / sqrt(2 (Ũ(s_max) − Ũ(s))), times sqrt(s_max − s) for the 'alg' weight
-        return branch.approach_slope(s, k) / np.sqrt(2.0 * _potential_drop_over_gap(s, s_max, k))
 
-    def leg(lo):
-        val, _ = integrate.quad(integrand, lo, s_max, weight="alg", wvar=(0.0, -0.5), epsabs=0.0, epsrel=1e-13, limit=200)
-        return val
-
-    return float((leg(s_start) + leg(s_end)) * sc.T)
+_BLOCK = 4096
 
 
 def hertz_contact_time(pair: Pair, v_impact: float) -> float:
@@ -292,7 +344,8 @@ def hertz_contact_time(pair: Pair, v_impact: float) -> float:
     The constant is 0.8·B(2/5, 1/2) from the energy integral."""
     v = check.real("v_impact", v_impact, low=0.0)
     alpha_max = (15.0 * pair.m_eff * v**2 / (16.0 * pair.E_eff * np.sqrt(pair.R_eff))) ** 0.4
-    return float(0.8 * special.beta(0.4, 0.5) * alpha_max / v)
+    beta = math.gamma(0.4) * math.gamma(0.5) / math.gamma(0.9)
+    return float(0.8 * beta * alpha_max / v)
 
 
 def impact_outcomes(pair: Pair, v_impact, separation: str = "alpha_s") -> dict[str, np.ndarray]:
@@ -323,6 +376,8 @@ def _turning_points(kappa: float, v0: float, separation: str) -> tuple[float, fl
     s_contact = branch.point("contact", kappa)
     level = branch.potential(s_contact, kappa) + 0.5 * v0 * v0
     s_sep = branch.point(separation_rule(separation), kappa)
+    from scipy import optimize
+
     low = optimize.brentq(lambda s: branch.potential(s, kappa) - level, s_sep, s_contact, xtol=1e-300, rtol=1e-15)
     return low, float(max_compression_s(kappa, v0))
 
@@ -333,6 +388,8 @@ def oscillation_period(kappa: float, v0: float, separation: str = "alpha_s") -> 
     Between the turning points v² = 2(E − Ũ(s)) = 2(s − low)(high − s)·g(s), where g is Ũ(s) − E
     divided by (s − low)(s − high) (polynomial division, no cancellation), so
     dτ = ds/|v| and dt̃ = (dα̃/ds)·dτ integrate with quad's (s − low)^(-1/2)(high − s)^(-1/2) weight."""
+    from scipy import integrate
+
     low, high = _turning_points(kappa, v0, separation)
     energy = branch.potential(high, kappa)
     coefficients = np.array([8 / 15, 0, 0, -8 / 3 * kappa, 0, 0, 2 * kappa**2, 0, 0, 0, -energy])  # Ũ(s) − E

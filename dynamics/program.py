@@ -1,28 +1,30 @@
 """The compiled impact program: from a pair's effective properties and an impact speed to every
-number an :class:`~dynamics.impact.ImpactResult` reports, in one XLA call.
+integrated number an :class:`~dynamics.results.ImpactResult` reports, in one XLA call.
 
 Each impact is one row of ``INPUTS`` (SI units). The program scales it (:mod:`dynamics.scaling`),
 integrates its contact phase (:mod:`dynamics.integrator`) and builds the outcome from the
-integrated states, and returns one row of ``COLUMNS``: the result fields, two checks (``ok``,
-``energy_error``) and the impact's scales (for the trajectory, which is built outside).
+integrated states, and returns one row of ``COLUMNS``: the result fields, the solver check
+``ok`` and the impact's scales (for the trajectory, which is built outside).
 
 Why one program, one array in and one out: at width one the fixed costs outweigh the solve. Each
-argument and result buffer of a compiled call costs a few µs of dispatch (3 in and 9 out: ~24 µs
-on the 2-core benchmark machine, and the old contact solve had 3 in and 11 out; 1 in and 1 out: ~7 µs), and each numpy operation on a one-element
-array ~1 µs (a Python float operation: 0.06 µs), against ~25 µs for a Tsit5 solve at rtol 1e-8.
-So the outcome is computed here, in float64 like the rest, instead of in numpy after the call.
+argument and result buffer of a compiled call costs a few µs of dispatch (docs/performance.md),
+against ~25 µs for a Tsit5 solve at rtol 1e-8, so the outcome is computed here, in float64 like
+the rest, instead of in numpy after the call.
+
+The closed form (Ws, e_n of the closed form, and the differences from it) is *not* computed here
+but beside the program, from the pair (:func:`dynamics.impact.closed_form_beside`): a check must
+not be able to share a fault with the program it checks, a program loaded from the disk cache
+included (:mod:`dynamics.cache`).
 """
 
 from __future__ import annotations
 
 from dataclasses import fields
-from functools import partial
+from functools import cache, partial
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
-from . import branch, jkr
+from . import branch
 from .scaling import Scales, impact_scales
 from .settings import Settings
 
@@ -30,23 +32,19 @@ from .settings import Settings
 INPUTS = ("R_eff", "E_eff", "m_eff", "gamma", "v_impact", "gap")
 #: The ImpactResult fields that come from the program (see ImpactResult for their meaning).
 RESULTS = ("e_n", "v_rebound", "energy_loss", "kinetic_energy", "stuck", "t_contact", "t_max", "t_separation",
-           "contact_time", "alpha_max", "force_max", "a_max", "alpha_end", "energy_drift", "steps", "Ws", "v_stick",
-           "e_n_closed", "de_n", "dW")
-#: ``ok``: 1 where both phases ended on a located event; ``energy_error``: |energy_drift| / max(KE, Ws).
-CHECKS = ("ok", "energy_error")
+           "contact_time", "alpha_max", "force_max", "a_max", "alpha_end", "energy_drift", "steps")
+#: ``ok``: 1 where both phases ended on a located event.
+CHECKS = ("ok",)
 SCALES = tuple(f.name for f in fields(Scales))
 COLUMNS = RESULTS + CHECKS + SCALES
-#: The modules whose code the program is traced from (the key of a stored program, dynamics.impact).
-SOURCES = ("program.py", "integrator.py", "settings.py", "branch.py", "scaling.py", "jkr.py")
 
 
 def outcome(x, settings: Settings):
     """One impact: its row of COLUMNS, and with ``settings.samples`` also its dense output (s, v, t̃)
-    of shape (3, 2·samples). Every reported state comes from the integration; the closed form
-    (``Ws``, ``v_stick``, ``e_n_closed``) is only set beside it."""
-    from .integrator import (
-        contact,  # diffrax only when a program is traced (see dynamics.settings)
-    )
+    of shape (3, 2·samples). Every reported state comes from the integration."""
+    import jax.numpy as jnp
+
+    from .integrator import contact  # diffrax only when a program is traced (see dynamics.settings)
 
     R, E, m, gamma, v, gap = (x[i] for i in range(len(INPUTS)))
     sc = impact_scales(R, E, m, gamma, v, xp=jnp)
@@ -56,9 +54,7 @@ def outcome(x, settings: Settings):
     v_rebound = jnp.where(separated, -sol.v_end * sc.V, 0.0)
     kinetic = 0.5 * m * v**2
     energy_loss = 0.5 * m * (v - v_rebound) * (v + v_rebound)
-    Ws = sc.energy * jkr.branch_work(k, settings.separation)
-    v_stick = jnp.sqrt(2.0 * Ws / m)
-    e_n, e_n_closed = v_rebound / v, jnp.where(v > v_stick, jnp.sqrt(jnp.maximum((v - v_stick) * (v + v_stick), 0.0)) / v, 0.0)
+    e_n = v_rebound / v
     t_contact = gap / v
     contact_time = jnp.where(separated, sol.t_end * sc.T, jnp.inf)
     # First integral ½v² + Ũ(s) at both event states (v = 0 at maximum compression) minus its
@@ -71,22 +67,27 @@ def outcome(x, settings: Settings):
         t_contact=t_contact, t_max=t_contact + sol.t_max * sc.T, t_separation=t_contact + contact_time,
         contact_time=contact_time, alpha_max=sc.alpha0 * branch.approach(sol.s_max, k),
         force_max=sc.F0 * branch.force(sol.s_max, k), a_max=sc.A * sol.s_max**2,
-        alpha_end=sc.alpha0 * branch.approach(sol.s_end, k), energy_drift=drift, steps=sol.steps, Ws=Ws,
-        v_stick=v_stick, e_n_closed=e_n_closed, de_n=e_n - e_n_closed, dW=jnp.where(separated, energy_loss - Ws, 0.0),
-        ok=sol.ok, energy_error=jnp.abs(drift) / jnp.maximum(kinetic, Ws),
+        alpha_end=sc.alpha0 * branch.approach(sol.s_end, k), energy_drift=drift, steps=sol.steps, ok=sol.ok,
         **{name: getattr(sc, name) for name in SCALES},
     )
     row = jnp.stack([jnp.asarray(values[name], dtype=jnp.float64) for name in COLUMNS])
     return (row, jnp.stack(sol.samples)) if settings.samples else (row,)
 
 
-@partial(jax.jit, static_argnames=("settings",))
 def impacts(x, settings: Settings):
     """:func:`outcome` over the rows of ``x``, shape (width, len(INPUTS)): a tuple of the
     (width, len(COLUMNS)) rows and, with ``settings.samples``, the (width, 3, 2·samples) samples."""
     from .integrator import over_batch
 
     return over_batch(partial(outcome, settings=settings), x)
+
+
+@cache
+def jitted():
+    """:func:`impacts` under ``jax.jit`` with static settings (JAX imported on first use)."""
+    import jax
+
+    return jax.jit(impacts, static_argnames=("settings",))
 
 
 def column(rows: np.ndarray, name: str) -> np.ndarray:

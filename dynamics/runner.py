@@ -4,11 +4,13 @@ What each request costs (docs/scenes.md):
 
 * ``outcomes``: closed form only (8.122 and the energy balance), no time integration;
 * ``verification``: one compiled batch integration of every impact, no trajectory storage, and
-  the contact time by quadrature for each impact;
+  the contact time by quadrature, for the whole sweep at once;
 * ``trajectories``: the batch integrated with dense output, saved to ``trajectories.npz``;
 * ``figures``: the batch integration (for the e_n points) and dense output for at most three
   representative impacts: in the batch itself for a sweep of at most DENSE_FIGURE_SWEEP impacts
-  (one program instead of two), else traced apart.
+  (one program instead of two), else in a batch of their own.
+
+JAX is imported only for a request that integrates: an ``outcomes`` scene needs numpy alone.
 """
 
 from __future__ import annotations
@@ -24,11 +26,12 @@ from pathlib import Path
 import numpy as np
 
 from . import figures, jkr, regime, report
-from .impact import ImpactResult, simulate_impacts
+from .results import ImpactResult
 from .scene import Scene
 
-#: Sweeps of at most this many impacts take the figures' dense output from the batch (see run_scene).
-DENSE_FIGURE_SWEEP = 32
+#: Sweeps of at most this many impacts take the figures' dense output from the batch (see
+#: run_scene): the widest program with dense output (dynamics.executor.DENSE_WIDTHS).
+DENSE_FIGURE_SWEEP = 16
 
 
 @dataclass
@@ -86,26 +89,22 @@ def run_scene(scene: Scene, out_dir: str | Path | None = None, *, progress: bool
     run = SceneRun(scene, jkr.jkr_constants(pair), jkr.impact_outcomes(pair, v, rule))
     options = dict(gap=scene.gap, separation=rule, rtol=scene.rtol, atol=scene.atol, solver=scene.solver, max_steps=scene.max_steps)
     # Figures need dense output for three impacts. A short sweep gets it for all its impacts in the
-    # batch itself: the same steps and numbers, and one compiled program instead of two (the second
-    # compile was a third of a fresh default run). But dense output holds the solver's data of every
-    # step up to max_steps, ~4 MB an impact (measured: 512 impacts, 0.8 s and 2 GB instead of 24 ms
-    # and 0.4 GB), so longer sweeps trace their three apart.
+    # batch itself: the same steps and numbers, and one compiled program instead of two. But dense
+    # output holds the solver's data of every step up to max_steps, ~4 MB an impact, so longer
+    # sweeps run their three apart.
     dense = scene.wants("trajectories") or (scene.wants("figures") and v.size <= DENSE_FIGURE_SWEEP)
     if any(scene.wants(r) for r in ("verification", "trajectories", "figures")):
+        from .impact import simulate_impacts
+
         run.result = simulate_impacts(pair, v, trajectory=dense, progress=progress, **options)
     if scene.wants("verification"):
-        speeds = v
-        if progress and v.size > 512:
-            from tqdm import tqdm
-
-            speeds = tqdm(v, desc="contact-time quadrature", unit="impact")
-        run.contact_time_quadrature = np.array([jkr.contact_time(pair, x, rule) for x in speeds])
+        run.contact_time_quadrature = jkr.contact_time(pair, v, rule)
     if scene.wants("figures"):
         picks = representative_impacts(run.result, run.v_stick)
         if run.result.trajectory is not None:
             run.representatives = [run.result[i] for i in picks]
         else:
-            traced = simulate_impacts(pair, v[picks], trajectory=True, **options)
+            traced = simulate_impacts(pair, v[picks], trajectory=True, progress=progress, **options)
             run.representatives = [traced[i] for i in range(len(traced))]
     if out_dir is not None:
         _write_outputs(run, Path(out_dir))

@@ -1,0 +1,207 @@
+"""Running the compiled impact program (:mod:`dynamics.program`) over rows of inputs.
+
+This is the only module that brings JAX in for a simulation, and it owns three things:
+
+* **JAX, on first use and scoped.** JAX is imported on the first run, not with the package. The
+  programs are traced, compiled and called inside ``jax.enable_x64(True)``, a thread-local
+  context, so they compute in float64 whatever the process's ``jax_enable_x64`` is, and the
+  user's own JAX code keeps its setting. The CPU settings of :mod:`dynamics.xla_cpu` are applied
+  before JAX's CPU backend starts, if it has not started yet.
+* **Few program shapes.** A program is compiled per (settings, width), and the widths are a fixed
+  set: 1, 16 and 512 impacts without dense output, 1 and 16 with it. A batch is padded to the next
+  width (repeating its last impact) and long batches run in chunks of the largest, so a sweep of
+  5 speeds after one of 4 compiles nothing, and neither does one of 10⁶. Padding costs little: a
+  width-16 call of the default solver takes ~0.3 ms, a compile seconds.
+* **The program cache** (:mod:`dynamics.cache`): a compiled program is read from disk when a valid
+  entry exists and stored after it is compiled, each entry checked on load by a canary impact.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import functools
+import os
+import time
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+
+from . import cache
+from .settings import Settings
+
+#: Widths of the compiled programs without dense output (see the module docstring).
+WIDTHS = (1, 16, 512)
+#: Widths with dense output: it holds the solver's data of every step up to max_steps, ~4 MB an
+#: impact, so such batches run in chunks of 16.
+DENSE_WIDTHS = (1, 16)
+#: A fixed impact (two 5 µm silica-like spheres at 1 m/s, a rebound) whose outputs a cached
+#: program must reproduce bit for bit: effective R*, E*, m*, gamma, speed and gap.
+CANARY = (2.5e-6, 3.7e10, 5.76e-13, 0.03, 1.0, 0.0)
+
+
+class Program(NamedTuple):
+    """A compiled impact program of one width, and how it was obtained."""
+
+    call: Callable
+    width: int
+    seconds: float  # to compile or load it
+    source: str  # "compiled", "loaded" (from the disk cache) or "memory" (earlier in this process)
+
+
+@functools.cache
+def jax_module():
+    """JAX, imported on first use after the CPU settings of :mod:`dynamics.xla_cpu` (which must
+    come before its CPU backend starts)."""
+    from . import xla_cpu
+
+    xla_cpu.raise_small_loop_limit()
+    import jax
+
+    xla_cpu.dispatch_inline()
+    return jax
+
+
+def float64():
+    """The context in which this package's programs are traced, compiled and called."""
+    return jax_module().enable_x64(True)
+
+
+def widths(n: int, dense: bool) -> tuple[int, int]:
+    """(program width, impacts per chunk) for a batch of n impacts."""
+    choices = DENSE_WIDTHS if dense else WIDTHS
+    width = next((w for w in choices if w >= n), choices[-1])
+    return width, width
+
+
+def program(width: int, settings: Settings, notify: Callable[[str], None] | None = None) -> Program:
+    """The program of ``width`` impacts for ``settings``: from this process's memory, the disk
+    cache, or compiled (and then stored). ``notify`` is told before a compile starts."""
+    found = _loaded.get((width, settings))
+    if found is not None:
+        return found
+    obtained = _obtain(width, settings, notify)
+    _loaded[(width, settings)] = obtained._replace(seconds=0.0, source="memory")
+    return obtained
+
+
+_loaded: dict[tuple[int, Settings], Program] = {}
+
+
+def clear_memory() -> None:
+    """Forget the programs of this process (the disk cache stays): for tests and benchmarks."""
+    _loaded.clear()
+
+
+def _obtain(width: int, settings: Settings, notify) -> Program:
+    from . import program as impact_program
+
+    jax = jax_module()
+    describe = dict(width=width, settings=settings._asdict(), inputs=[width, len(impact_program.INPUTS)],
+                    columns=list(impact_program.COLUMNS))
+    entry = cache.key("impact", describe)
+    start = time.perf_counter()
+    with float64():
+        loaded = cache.load(entry, describe, functools.partial(_check_loaded, width=width, settings=settings))
+        if loaded is not None:
+            return Program(loaded, width, time.perf_counter() - start, "loaded")
+        if notify is not None:
+            notify(f"compiling the impact program ({settings.solver}, rtol {settings.rtol:g}, {settings.separation} rule, "
+                   f"{width} impact{'s' if width > 1 else ''} a call{', with trajectories' if settings.samples else ''}); "
+                   "later runs load it from the cache")
+        spec = jax.ShapeDtypeStruct((width, len(impact_program.INPUTS)), np.float64)
+        compiled = impact_program.jitted().lower(spec, settings).compile()
+        cache.stats["compiled"] += 1
+        seconds = time.perf_counter() - start
+        if cache.directory() is not None:
+            _store(compiled, entry, describe, width, settings)
+    return Program(compiled, width, seconds, "compiled")
+
+
+def _store(compiled, entry: str, describe: dict, width: int, settings: Settings) -> None:
+    from jax.experimental import serialize_executable
+
+    payload, in_tree, out_tree = serialize_executable.serialize(compiled)
+    if (in_tree, out_tree) != _trees(settings):  # a layout this module cannot rebuild: keep it out of the cache
+        return
+    canary = _outputs(compiled, width)
+    cache.store(entry, describe, payload, dict(canary=[x.tolist() for x in canary]))
+
+
+def _check_loaded(payload: bytes, header: dict, *, width: int, settings: Settings):
+    """Deserialize a cached program and run the canary: it must give the recorded outputs exactly."""
+    from jax.experimental import serialize_executable
+
+    loaded = serialize_executable.deserialize_and_load(payload, *_trees(settings))
+    got = _outputs(loaded, width)
+    recorded = header["canary"]
+    if len(got) != len(recorded) or not all(np.array_equal(g, np.asarray(r), equal_nan=True) for g, r in zip(got, recorded)):
+        raise ValueError("the cached program does not reproduce its canary impact")
+    return loaded
+
+
+def _trees(settings: Settings):
+    """The argument and result structures of a program: one array in; one out, or two with dense output."""
+    tree_util = jax_module().tree_util
+    return tree_util.tree_structure(((0,), {})), tree_util.tree_structure((0, 0) if settings.samples else (0,))
+
+
+def _outputs(call, width: int) -> list[np.ndarray]:
+    return [np.asarray(x) for x in call(np.tile(np.array(CANARY), (width, 1)))]
+
+
+def run(inputs: np.ndarray, settings: Settings, *, progress: bool = False, timing: dict | None = None,
+        notify: Callable[[str], None] | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """The program's rows (program.COLUMNS) for the rows of ``inputs`` (program.INPUTS), and the
+    dense samples or None, in the order of ``inputs``.
+
+    Chunks run on a thread pool, one per core: XLA's CPU loops use one core per call, and a
+    compiled call releases the GIL. A batch of several chunks is sorted by its dimensionless
+    parameters first, so that a chunk holds impacts of similar cost (a vmapped solve runs as long
+    as its slowest member)."""
+    n = inputs.shape[0]
+    width, size = widths(n, settings.samples > 0)
+    chunk_settings = settings._replace(packed=width == 1)  # see integrator._state
+    compiled = program(width, chunk_settings, notify)
+    if timing is not None and compiled.source != "memory":
+        timing["compile"] = timing.get("compile", 0.0) + compiled.seconds
+        timing.setdefault("programs", []).append(compiled.source)
+    if n > size:
+        from .scaling import impact_scales
+
+        sc = impact_scales(*inputs[:, :5].T)
+        order = np.lexsort((inputs[:, 4] / sc.V, sc.kappa))
+    else:
+        order = np.arange(n)
+    chunks = [order[lo:lo + size] for lo in range(0, n, size)]
+
+    def call(idx: np.ndarray) -> list[np.ndarray]:
+        pad = idx if idx.size == width else np.concatenate([idx, np.full(width - idx.size, idx[-1])])
+        with float64():  # thread-local: entered in every thread that calls
+            return [np.asarray(x) for x in compiled.call(inputs[pad])]
+
+    start = time.perf_counter()
+    if len(chunks) == 1:  # no pool for one chunk: its start-up would cost more than it saves
+        pieces = [call(chunks[0])]
+    else:
+        with concurrent.futures.ThreadPoolExecutor(max_workers=min(len(chunks), os.cpu_count() or 1)) as pool:
+            results = pool.map(call, chunks)
+            if progress:
+                from tqdm import tqdm
+
+                results = tqdm(results, total=len(chunks), unit="chunk", desc=f"integrating {n} impacts", leave=False)
+            pieces = list(results)
+    if timing is not None:
+        timing["run"] = timing.get("run", 0.0) + time.perf_counter() - start
+    merged = [_unsort(order, [idx.size for idx in chunks], [p[i] for p in pieces]) for i in range(len(pieces[0]))]
+    return merged[0], (merged[1] if settings.samples else None)
+
+
+def _unsort(order: np.ndarray, sizes: list[int], parts: list[np.ndarray]) -> np.ndarray:
+    """The chunks' values (each cut to its impacts, without the padding) in the callers' order."""
+    if len(parts) == 1:
+        return parts[0][:sizes[0]].copy() if sizes[0] < parts[0].shape[0] else parts[0]
+    sorted_values = np.concatenate([part[:size] for part, size in zip(parts, sizes)])
+    out = np.empty_like(sorted_values)
+    out[order] = sorted_values
+    return out

@@ -1,0 +1,110 @@
+"""The results of impact simulations: :class:`ImpactResult` (one impact or a batch) and the time
+history :class:`Trajectory`; and :class:`IntegrationError`, raised instead of a result."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+
+class IntegrationError(RuntimeError):
+    """The solver failed (step limit reached, an event not found, or the energy balance lost): no result
+    is returned."""
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Time history of one impact, SI units. Energies [J] are relative to the instant of contact:
+    ``kinetic + potential + dissipated`` is the impact kinetic energy throughout."""
+
+    t: np.ndarray
+    alpha: np.ndarray
+    alpha_dot: np.ndarray
+    Fn: np.ndarray
+    a: np.ndarray
+    kinetic: np.ndarray
+    potential: np.ndarray
+    dissipated: np.ndarray
+
+    @property
+    def energy(self) -> np.ndarray:
+        return self.kinetic + self.potential + self.dissipated
+
+    def alpha_at(self, t) -> np.ndarray:
+        """alpha at times ``t`` (within the trajectory) by cubic Hermite interpolation of the samples,
+        with alpha_dot as the slope: the force jumps sit on samples, so each piece is smooth."""
+        from scipy.interpolate import CubicHermiteSpline
+
+        keep = np.r_[True, np.diff(self.t) > 0]
+        return CubicHermiteSpline(self.t[keep], self.alpha[keep], self.alpha_dot[keep])(np.asarray(t, dtype=np.float64))
+
+
+@dataclass(frozen=True)
+class ImpactResult:
+    """Outcome of one impact (float fields) or of a batch (array fields, one entry per impact).
+
+    From the integrated state: ``e_n``, ``v_rebound`` [m/s], ``energy_loss`` [J] (kinetic energy
+    before minus after; the whole impact energy for a stuck pair), ``stuck``, the event times
+    ``t_contact``, ``t_max``, ``t_separation`` and ``contact_time`` [s] (inf when stuck),
+    ``alpha_max`` [m], ``force_max`` [N], ``a_max`` [m] at maximum compression, ``alpha_end`` [m]
+    (separation or turning point in tension), ``energy_drift`` [J] (the energy of the integrated
+    state along the branch, kinetic plus stored, minus its value at contact: the larger deviation of
+    the two event states, maximum compression and the end) and ``steps``. Closed form beside them, computed
+    from the pair outside the compiled program: ``Ws``, ``v_stick``, ``e_n_closed``, and the differences
+    ``de_n = e_n − e_n_closed`` and ``dW = energy_loss − Ws`` (for rebounds).
+    ``zeta`` and ``regime`` say whether JKR contact applies (:mod:`dynamics.regime`).
+    """
+
+    v_impact: np.ndarray
+    separation: str
+    e_n: np.ndarray
+    v_rebound: np.ndarray
+    energy_loss: np.ndarray
+    kinetic_energy: np.ndarray
+    stuck: np.ndarray
+    t_contact: np.ndarray
+    t_max: np.ndarray
+    t_separation: np.ndarray
+    contact_time: np.ndarray
+    alpha_max: np.ndarray
+    force_max: np.ndarray
+    a_max: np.ndarray
+    alpha_end: np.ndarray
+    energy_drift: np.ndarray
+    steps: np.ndarray
+    Ws: np.ndarray
+    v_stick: np.ndarray
+    e_n_closed: np.ndarray
+    de_n: np.ndarray
+    dW: np.ndarray
+    #: DMT–JKR transition parameter (8.112) of each pair and its regime ("JKR", "transition",
+    #: "DMT", "Hertz"); the JKR model integrated here does not hold in the DMT regime.
+    zeta: np.ndarray
+    regime: np.ndarray
+    trajectory: Trajectory | tuple[Trajectory, ...] | None = None
+    #: Wall-clock seconds of the call: ``compile`` (compiling or loading programs; 0 when this
+    #: process had them already) and ``run``; ``programs`` lists where each program came from
+    #: ("compiled" or "loaded" from the disk cache).
+    timing: dict | None = None
+
+    def __len__(self) -> int:
+        return int(np.size(self.v_impact))
+
+    def __getitem__(self, i: int) -> "ImpactResult":
+        """The i-th impact of a batch, as a result with float fields."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        batch_level = {"separation", "trajectory", "timing"}
+        out = {k: np.asarray(v)[i].item() for k, v in values.items() if k not in batch_level}
+        traj = self.trajectory[i] if isinstance(self.trajectory, tuple) else None
+        return ImpactResult(**out, separation=self.separation, trajectory=traj, timing=self.timing)
+
+    def as_dict(self) -> dict:
+        """Plain Python values (lists for batches), JSON-ready except that inf stays inf."""
+        out = {}
+        for f in fields(self):
+            if f.name in ("trajectory", "timing"):
+                continue
+            v = getattr(self, f.name)
+            out[f.name] = v if isinstance(v, str) else np.asarray(v).tolist()
+        return out
