@@ -106,7 +106,7 @@ def load(entry_key: str, describe: dict, check: Callable[[bytes, dict], object])
     path = folder / f"{entry_key}.jkrprog"
     try:
         blob = path.read_bytes()
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # no entry (or no folder) yet
         return None
     except OSError as exc:
         _warn_once("read", f"cannot read the program cache entry {path} ({exc.strerror}); compiling instead")

@@ -60,7 +60,9 @@ def restitution(pair: Pair, result, separation: str, path: Path) -> None:
     fig, ax = _figure((6.4, 4.8))
     ax.plot(x, np.sqrt(1.0 - x**2), color="0.6", lw=3, label=r"closed form $[1-(v_s/v_{ni})^2]^{1/2}$")
     ratio = v_stick / np.asarray(result.v_impact)
-    ax.plot(ratio, result.e_n, "o", mfc="none", color="C3", label="time integration")
+    many = ratio.size > 200  # thousands of open circles would merge into a band: small dots instead
+    ax.plot(ratio, result.e_n, "." if many else "o", ms=2 if many else 6, mfc="C3" if many else "none", color="C3",
+            label=f"time integration ({ratio.size} impacts)")
     ax.set(xlabel=r"$v_s/v_{ni}$", ylabel=r"$e_n$", xlim=(0.0, max(1.05, float(np.max(ratio)) * 1.02)), ylim=(-0.02, 1.02),
            title=f"Coefficient of restitution ({separation} rule)")
     ax.legend()
@@ -92,13 +94,24 @@ def energy_budget(impact, path: Path) -> None:
     tr = impact.trajectory
     ke0 = impact.kinetic_energy
     fig, ax = _figure((6.4, 4.8))
-    t = (tr.t - impact.t_contact) * 1e9
+    span = impact.contact_time if np.isfinite(impact.contact_time) else tr.t[-1] - impact.t_contact
+    unit, factor = time_unit(span)
+    t = (tr.t - impact.t_contact) * factor
     for values, name in ((tr.kinetic, "kinetic"), (tr.potential, "stored on the branch"), (tr.dissipated, "dissipated (Ws)"),
                          (tr.energy, "total")):
         ax.plot(t, values / ke0, label=name, lw=2 if name == "total" else 1.2)
-    ax.set(xlabel="t − t_contact [ns]", ylabel="energy / impact kinetic energy", title=f"Energy budget, v_ni = {impact.v_impact:.4g} m/s")
+    ax.set(xlabel=f"t − t_contact [{unit}]", ylabel="energy / impact kinetic energy",
+           title=f"Energy budget, v_ni = {impact.v_impact:.4g} m/s")
     ax.legend()
     _save(fig, path)
+
+
+def time_unit(span: float) -> tuple[str, float]:
+    """The SI time unit in which ``span`` [s] reads as a number from 1 to 1000, and its factor."""
+    for unit, factor in (("s", 1.0), ("ms", 1e3), ("µs", 1e6), ("ns", 1e9), ("ps", 1e12)):
+        if span * factor >= 1.0:
+            return unit, factor
+    return "fs", 1e15
 
 
 def _save(fig, path: Path) -> None:

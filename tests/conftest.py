@@ -1,10 +1,17 @@
+import atexit
 import os
+import shutil
+import tempfile
 
 import pytest
 from hypothesis import HealthCheck, settings
 
-import dynamics  # noqa: F401  (enables float64 before any array is made)
 from dynamics.bodies import Material, Pair, Sphere, Wall
+
+# The suite's own program cache, empty at its start (tests/test_cache.py points it elsewhere too):
+# a test must not pass because a program happened to be in the user's cache.
+os.environ["JKR_IMPACT_CACHE"] = tempfile.mkdtemp(prefix="jkr-impact-test-cache-")
+atexit.register(shutil.rmtree, os.environ["JKR_IMPACT_CACHE"], ignore_errors=True)
 
 settings.register_profile("default", max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("ci", max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])

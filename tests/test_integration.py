@@ -8,7 +8,7 @@ import itertools
 import numpy as np
 import pytest
 
-from dynamics import jkr
+from dynamics import executor, jkr
 from dynamics.bodies import Material, Pair, Sphere, Wall
 from dynamics.impact import IntegrationError, simulate_impact, simulate_impacts
 from dynamics.regime import DMTRegimeWarning
@@ -193,25 +193,6 @@ def test_bad_batch_velocity_is_named_by_index(silica_pair):
         simulate_impacts(silica_pair, [0.1, 0.2, -0.3])
 
 
-def test_exported_programs_on_disk_give_the_same_numbers(silica_pair, tmp_path, monkeypatch):
-    """The CLI's cache of traced programs (jax.export): written once, read back, same results."""
-    from dynamics import impact
-
-    v = jkr.sticking_velocity(silica_pair) * np.array([0.8, 1.5, 40.0])
-    direct = simulate_impacts(silica_pair, v)
-    monkeypatch.setattr(impact, "PROGRAM_CACHE", tmp_path)
-    impact._executable.cache_clear()
-    try:
-        written = simulate_impacts(silica_pair, v)
-        assert len(list(tmp_path.glob("impact-*.jaxexport"))) == 1
-        impact._executable.cache_clear()
-        read_back = simulate_impacts(silica_pair, v)
-    finally:
-        impact._executable.cache_clear()
-    for r in (written, read_back):
-        assert np.array_equal(r.e_n, direct.e_n) and np.array_equal(r.contact_time, direct.contact_time)
-
-
 def test_pull_off_separation_and_turn_inside_one_step_is_a_separation():
     """Found by review: at loose tolerance one step can pass s_c, turn, and end still below s_c with
     v > 0; diffrax reports only the separation condition then. The separation must be located
@@ -225,7 +206,8 @@ def test_pull_off_separation_and_turn_inside_one_step_is_a_separation():
     s_c, s_a = branch.point("pull_off", k), branch.point("contact", k)
     surplus = 0.01  # energy left at s_c: v there is -sqrt(0.02)
     v0 = np.sqrt(2 * (branch.potential(s_c, k) - branch.potential(s_a, k) + surplus))
-    out = contact_batch(jnp.array([k]), jnp.array([v0]), jnp.array([s_c]), Settings(solver="Tsit5", rtol=1e-6, atol=1e-6))
+    with executor.float64():
+        out = contact_batch(jnp.array([k]), jnp.array([v0]), jnp.array([s_c]), Settings(solver="Tsit5", rtol=1e-6, atol=1e-6))
     assert bool(out.separated[0])
     assert float(out.s_end[0]) == pytest.approx(s_c, abs=1e-9)
     assert float(out.v_end[0]) == pytest.approx(-np.sqrt(2 * surplus), rel=1e-3)
@@ -240,18 +222,24 @@ def test_state_layout_and_the_alpha_s_shortcut_change_no_number(silica_pair):
     tolerance can tip a step decision; so each width has one layout, see integrator._state.)"""
     import jax.numpy as jnp
 
-    from functools import partial
-
-    import jax
-
     from dynamics import branch
-    from dynamics.integrator import Settings, contact, contact_batch
     from dynamics.scaling import impact_scales
 
     p = silica_pair
     v = jkr.sticking_velocity(p) * np.array([0.5, 1.0 - 1e-6, 1.0 + 1e-6, 1.01, 3.0, 1e3])
     sc = impact_scales(p.R_eff, p.E_eff, p.m_eff, p.gamma, v)
-    args = (jnp.asarray(sc.kappa), jnp.asarray(v / sc.V), jnp.asarray(branch.point("alpha_s", sc.kappa)))
+    with executor.float64():
+        args = (jnp.asarray(sc.kappa), jnp.asarray(v / sc.V), jnp.asarray(branch.point("alpha_s", sc.kappa)))
+        check_layouts(args)
+
+
+def check_layouts(args):
+    from functools import partial
+
+    import jax
+
+    from dynamics.integrator import Settings, contact, contact_batch
+
     base = Settings(solver="Dopri8", rtol=1e-6, atol=1e-6)
 
     def assert_same(out, ref):
@@ -262,7 +250,7 @@ def test_state_layout_and_the_alpha_s_shortcut_change_no_number(silica_pair):
     ref = contact_batch(*args, base)
     assert_same(contact_batch(*args, base._replace(hidden_turns=False)), ref)
     assert list(np.asarray(ref.separated)) == [False, False, True, True, True, True]
-    for i in range(v.size):
+    for i in range(args[0].shape[0]):
         one = tuple(x[i:i + 1] for x in args)
         single = base._replace(packed=True, hidden_turns=False)
         assert_same(contact_batch(*one, single), jax.jit(jax.vmap(partial(contact, settings=single)))(*one))

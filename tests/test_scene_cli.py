@@ -72,12 +72,13 @@ def test_cli_scene_run_with_json(tmp_path, capsys):
 
 
 def test_outcomes_only_scene_integrates_nothing(tmp_path, monkeypatch):
+    import dynamics.impact
     import dynamics.runner as runner
 
     def forbidden(*args, **kwargs):
         raise AssertionError("an outcomes-only scene must not integrate")
 
-    monkeypatch.setattr(runner, "simulate_impacts", forbidden)
+    monkeypatch.setattr(dynamics.impact, "simulate_impacts", forbidden)
     text = default_scene_text().replace('requests = ["outcomes", "verification", "figures"]', 'requests = ["outcomes"]')
     run = runner.run_scene(parse_scene(text), tmp_path / "o")
     assert run.result is None and "Outcomes (closed form)" in run.text()

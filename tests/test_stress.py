@@ -86,17 +86,23 @@ def test_a_stuck_pair_keeps_its_energy_over_ten_thousand_periods():
     assert b.periods == pytest.approx(10_000, rel=1e-10)  # integrated time against the quadrature period
 
 
-def test_float32_is_refused_or_upgraded_explicitly():
+def test_float64_whatever_the_process_x64_setting():
+    """float32 inputs are converted to float64 on entry, and the programs run in float64 whether
+    the process has jax_enable_x64 on or off (a scoped context), leaving the setting as it was."""
     import jax
 
     pair = make_pair(5e-6, 7.2e10, 0.03, 2200.0, "equal")
     v32 = np.array([0.05, 0.1], dtype=np.float32)
-    upgraded = simulate_impacts(pair, v32)  # inputs are converted to float64 on entry
+    upgraded = simulate_impacts(pair, v32)
     exact = simulate_impacts(pair, v32.astype(np.float64))
     assert upgraded.e_n.dtype == np.float64 and np.array_equal(upgraded.e_n, exact.e_n)
-    jax.config.update("jax_enable_x64", False)
-    try:
-        with pytest.raises(RuntimeError, match="float64"):
-            simulate_impacts(pair, [0.1])
-    finally:
-        jax.config.update("jax_enable_x64", True)
+    for flag in (True, False):
+        before = jax.config.read("jax_enable_x64")
+        jax.config.update("jax_enable_x64", flag)
+        try:
+            again = simulate_impacts(pair, v32.astype(np.float64))
+            assert jax.config.read("jax_enable_x64") is flag
+            assert jax.numpy.ones(3).dtype == (np.float64 if flag else np.float32)
+        finally:
+            jax.config.update("jax_enable_x64", before)
+        assert np.array_equal(again.e_n, exact.e_n)

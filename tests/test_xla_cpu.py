@@ -62,14 +62,17 @@ def test_nothing_changes_once_the_backend_has_started():
     assert xla_cpu.small_loop_limit(environ) == xla_cpu.XLA_DEFAULT
 
 
-def test_importing_the_package_sets_it_before_the_backend_starts():
-    """In a fresh process: importing dynamics sets the limit, and XLA compiles the solver's loops
-    as single functions (calls tagged xla_cpu_small_call in the compiled program)."""
+def test_the_first_simulation_sets_it_before_the_backend_starts():
+    """In a fresh process: JAX's first use by dynamics (dynamics.executor.jax_module) sets the
+    limit, and XLA compiles the solver's loops as single functions (calls tagged
+    xla_cpu_small_call in the compiled program)."""
     code = (
-        "import os, jax, jax.numpy as jnp, dynamics\n"
-        "from dynamics import program\nfrom dynamics.integrator import Settings\n"
-        "spec = jax.ShapeDtypeStruct((1, len(program.INPUTS)), jnp.float64)\n"
-        "text = program.impacts.lower(spec, Settings(packed=True)).compile().as_text()\n"
+        "import os, dynamics\n"
+        "from dynamics import executor, program\nfrom dynamics.integrator import Settings\n"
+        "jax = executor.jax_module()\n"
+        "spec = jax.ShapeDtypeStruct((1, len(program.INPUTS)), 'float64')\n"
+        "with executor.float64():\n"
+        "    text = program.jitted().lower(spec, Settings(packed=True)).compile().as_text()\n"
         "print(os.environ['XLA_FLAGS']); print(text.count('xla_cpu_small_call'), text.count(' while('))\n"
     )
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
@@ -80,18 +83,19 @@ def test_importing_the_package_sets_it_before_the_backend_starts():
 
 
 def test_compiled_calls_run_inline_unless_the_backend_started_or_the_user_turns_it_back():
-    """In a fresh process importing dynamics turns JAX's asynchronous CPU dispatch off (see
+    """In a fresh process JAX's first use by dynamics turns its asynchronous CPU dispatch off (see
     dynamics.xla_cpu); a user can turn it back on before the first computation; once the backend
     has started, nothing changes."""
     code = (
         "import jax, dynamics\n"
-        "from dynamics import xla_cpu\n"
+        "from dynamics import executor, xla_cpu\n"
+        "executor.jax_module()\n"
         "print(xla_cpu.dispatches_inline(), xla_cpu.dispatch_inline())\n"
         "jax.config.update(xla_cpu.OPTION_DISPATCH, True)\n"
         "jax.numpy.zeros(1).block_until_ready()\n"
         "print(xla_cpu.dispatches_inline(), xla_cpu.dispatch_inline(), xla_cpu.dispatches_inline())\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split("\n")
-    assert out[0] == "True False"  # set by the import; a second call changes nothing
+    assert out[0] == "True False"  # set by the first use; a second call changes nothing
     assert out[1] == "False False False"  # the user's choice, kept once the backend started
 
