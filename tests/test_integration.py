@@ -91,10 +91,11 @@ def test_contact_time_matches_quadrature(silica_pair, wall_pair):
 
 
 def test_batch_gives_the_same_numbers_as_single_runs(silica_pair):
+    """With the same solver settings (the default, "auto", picks a cheaper solver for one impact)."""
     v = jkr.sticking_velocity(silica_pair) * np.array([0.7, 1.2, 4.0, 90.0])
-    batch = simulate_impacts(silica_pair, v)
+    batch = simulate_impacts(silica_pair, v, solver="Dopri8")
     for i, x in enumerate(v):
-        single = simulate_impact(silica_pair, x)
+        single = simulate_impact(silica_pair, x, solver="Dopri8")
         # vectorised code may round differently (fused operations): equal to rounding, not bitwise
         for name in ("e_n", "contact_time", "alpha_max", "force_max", "a_max"):
             assert getattr(single, name) == pytest.approx(getattr(batch, name)[i], rel=1e-12, abs=1e-300), name
