@@ -35,15 +35,8 @@ from .settings import SOLVER_NAMES, Settings
 
 __all__ = ["simulate_impact", "simulate_impacts", "ImpactResult", "IntegrationError", "Trajectory", "bound_oscillation"]
 
-#: ``solver="auto"`` (the default): the cheapest setting measured to keep |e_n − closed form| ≤
-#: 1e-9 over the documented range (docs/numerics.md), by width. One impact: Tsit5 at 3e-12 (worst
-#: 7.9e-11; its compiled call ~1.5–2x faster than Dopri8's at width one, whose 14-stage tableau
-#: makes XLA run it as a concurrent graph); a batch: Dopri8 at 1e-12 (worst 5.6e-12; fewest steps,
-#: and vectorised the fastest).
-AUTO = {"single": ("Tsit5", 3e-12), "batch": ("Dopri8", 1e-12)}
-#: The tolerance that ``rtol=None`` / ``atol=None`` mean for a solver named explicitly.
-ACCURATE_TOLERANCE = {"Tsit5": 3e-12, "Dopri5": 3e-12, "Dopri8": 1e-12}
-DEFAULT_SOLVER, DEFAULT_RTOL, DEFAULT_ATOL = "auto", None, None
+#: The accurate setting: |e_n − closed form| ≤ 1e-9 over the documented range (docs/numerics.md).
+DEFAULT_SOLVER, DEFAULT_RTOL, DEFAULT_ATOL = "Dopri8", 1e-12, 1e-12
 
 
 def simulate_impact(
@@ -52,8 +45,8 @@ def simulate_impact(
     *,
     gap: float = 0.0,
     separation: str = "alpha_s",
-    rtol: float | None = DEFAULT_RTOL,
-    atol: float | None = DEFAULT_ATOL,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
     solver: str = DEFAULT_SOLVER,
     trajectory: bool = False,
     samples: int = 400,
@@ -64,10 +57,8 @@ def simulate_impact(
     Args:
         gap: initial surface gap [m] ≥ 0; the approach over it is exact free flight.
         separation: ``"alpha_s"`` (seed, Thornton & Ning) or ``"pull_off"`` (Fn = −Fc, LAMMPS).
-        rtol, atol: solver tolerances on the dimensionless state (all of order one); None: the
-            accurate tolerance of the solver (``ACCURATE_TOLERANCE``).
-        solver: ``"auto"`` (Tsit5 for one impact, Dopri8 for a batch, see ``AUTO``), or one of
-            ``"Tsit5"``, ``"Dopri5"``, ``"Dopri8"``.
+        rtol, atol: solver tolerances on the dimensionless state (all of order one).
+        solver: one of ``"Tsit5"``, ``"Dopri5"``, ``"Dopri8"``.
         trajectory: also return the time history (``samples`` points per contact phase).
         max_steps: step limit of each solve; reaching it raises :class:`IntegrationError`.
 
@@ -86,8 +77,8 @@ def simulate_impacts(
     *,
     gap: float = 0.0,
     separation: str = "alpha_s",
-    rtol: float | None = DEFAULT_RTOL,
-    atol: float | None = DEFAULT_ATOL,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
     solver: str = DEFAULT_SOLVER,
     trajectory: bool = False,
     samples: int = 400,
@@ -113,9 +104,8 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
     jkr.separation_rule(separation)
     if trajectory and (isinstance(samples, bool) or not isinstance(samples, int) or samples < 2):
         raise check.InputError(f"samples = {samples!r} is not valid for a trajectory; valid range: integer ≥ 2")
-    settings = _settings(solver, rtol, atol, max_steps, samples if trajectory else 0, single=v.size == 1,
-                         separation=separation, hidden_turns=separation == "pull_off")  # see integrator.contact
-    rtol, atol = settings.rtol, settings.atol  # as resolved, for the messages below
+    settings = _settings(solver, rtol, atol, max_steps, samples if trajectory else 0, separation=separation,
+                         hidden_turns=separation == "pull_off")  # see integrator.contact for hidden_turns
 
     # the pairs' properties once per distinct pair (a sweep of one pair has one), then per impact
     distinct = {id(p): p for p in pair_list}
@@ -220,16 +210,11 @@ def _broadcast_inputs(pairs, v_impact) -> tuple[list[Pair], np.ndarray]:
     return pair_list, v
 
 
-def _settings(solver, rtol, atol, max_steps, samples: int, *, single: bool = True, **given) -> Settings:
-    """Checked solver settings, with ``"auto"`` and None tolerances resolved for one impact or a
-    batch; ``samples`` (0 for no dense output) is checked by the caller."""
-    check.choice("solver", solver, ("auto", *SOLVER_NAMES))
-    if solver == "auto":
-        solver, accurate = AUTO["single" if single else "batch"]
-    else:
-        accurate = ACCURATE_TOLERANCE[solver]
-    rtol = accurate if rtol is None else check.real("rtol", rtol, low=1e-15, high=1e-2, low_open=False)
-    atol = accurate if atol is None else check.real("atol", atol, low=1e-15, high=1e-2, low_open=False)
+def _settings(solver, rtol, atol, max_steps, samples: int, **given) -> Settings:
+    """Checked solver settings; ``samples`` (0 for no dense output) is checked by the caller."""
+    check.choice("solver", solver, SOLVER_NAMES)
+    rtol = check.real("rtol", rtol, low=1e-15, high=1e-2, low_open=False)
+    atol = check.real("atol", atol, low=1e-15, high=1e-2, low_open=False)
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 16:
         raise check.InputError(f"max_steps = {max_steps!r} is not valid; valid range: integer ≥ 16")
     return Settings(solver=solver, rtol=rtol, atol=atol, max_steps=max_steps, samples=samples, **given)
@@ -276,7 +261,7 @@ class BoundOscillation:
 
 
 def bound_oscillation(pair: Pair, v_impact: float, periods: int = 10_000, *, separation: str = "alpha_s",
-                      rtol: float = 1e-12, atol: float = 1e-12, solver: str = "Dopri8") -> BoundOscillation:
+                      rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, solver: str = DEFAULT_SOLVER) -> BoundOscillation:
     """Integrate a pair that sticks (v_impact < v_s) for ``periods`` oscillations between its two
     turning points, to see that the integration keeps its energy over long times."""
     v = check.real("v_impact", v_impact, low=0.0)

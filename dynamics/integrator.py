@@ -221,6 +221,13 @@ def _sample(sol, tau_event, n: int):
     return jax.vmap(sol.evaluate)(tau)
 
 
+def _ending_at(samples, y):
+    """``samples`` (in either layout) with the last one replaced by the state y."""
+    if isinstance(samples, tuple):
+        return tuple(c.at[-1].set(x) for c, x in zip(samples, y))
+    return samples.at[-1].set(y)
+
+
 def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
     """Integrate one contact phase: dimensionless adhesion kappa, impact speed v0 > 0 at alpha = 0,
     and the separation point s_sep of the chosen rule."""
@@ -265,6 +272,9 @@ def contact(kappa, v0, s_sep, settings: Settings) -> ContactSolution:
     if settings.samples > 0:
         tau_end = unloading.ts[-1] + h_end
         parts = [_sample(loading, loading.ts[-1] + h1, settings.samples), _sample(unloading, tau_end, settings.samples)]
+        # each phase ends on its located event state: the interpolant agrees with it only to its own
+        # (lower) order, which could put a last sample a rounding past separation
+        parts = [_ending_at(p, y) for p, y in zip(parts, (y_max, y_end))]
         samples = tuple(jnp.concatenate([_column(p, i) for p in parts]) for i in range(3))
     else:
         samples = (jnp.zeros(0),) * 3

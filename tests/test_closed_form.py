@@ -8,7 +8,7 @@ import pytest
 from scipy import integrate
 
 from dynamics import branch, jkr
-from dynamics.bodies import Pair, Sphere
+from dynamics.bodies import Material, Pair, Sphere
 from dynamics.scaling import jkr_length
 
 from .conftest import SILICA
@@ -127,3 +127,31 @@ def test_closed_form_restitution(silica_pair):
     vs = jkr.sticking_velocity(silica_pair)
     e = jkr.restitution(silica_pair, [0.5 * vs, vs, 2 * vs])
     assert e[0] == 0 and e[1] == 0 and e[2] == pytest.approx(np.sqrt(3) / 2, rel=1e-15)
+
+
+@pytest.mark.parametrize("rule", ["alpha_s", "pull_off"])
+@pytest.mark.parametrize("gamma", [0.0, 0.03, 3.0])
+def test_vectorised_closed_forms_match_the_scipy_oracles(rule, gamma):
+    """The maximum compression (Newton from the right) and the contact time (tanh–sinh on the
+    smooth variable) of a whole sweep at once, against Brent's method and QUADPACK one by one,
+    from just above v_s to 10⁶ v_s."""
+    from dynamics.scaling import impact_scales
+
+    from . import oracles
+
+    m = Material(E=7.2e10, nu=0.17, rho=2200.0)
+    pair = Pair(Sphere(5e-6 if gamma < 1 else 1e-3, m), Sphere(5e-6, m), gamma=gamma)
+    vs = jkr.sticking_velocity(pair, rule) or 1e-3
+    v = vs * np.concatenate([[1 + 1e-6, 1.0001, 1.001, 1.01, 1.1], np.geomspace(1.2, 1e6, 25)])
+    sc = impact_scales(pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, v)
+    s_max = jkr.max_compression_s(sc.kappa, v / sc.V)
+    reference = [oracles.max_compression_s(k, x) for k, x in zip(sc.kappa, v / sc.V)]
+    assert np.allclose(s_max, reference, rtol=1e-15, atol=0)
+    t = jkr.contact_time(pair, v, rule)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # QUADPACK's roundoff notes just above v_s
+        quad = np.array([oracles.contact_time(pair, x, rule) for x in v])
+    assert np.allclose(t, quad, rtol=1e-10, atol=0)
+    assert jkr.contact_time(pair, v[3], rule) == pytest.approx(t[3], rel=1e-14)  # a scalar: a float
+    if gamma > 0:
+        assert np.isinf(jkr.contact_time(pair, np.array([0.5 * vs, 0.99 * vs]), rule)).all()

@@ -274,7 +274,7 @@ def test_an_event_the_step_back_misses_is_an_error_not_a_result(silica_pair):
     the same side of the turning point, and the 'event' returned was the bracket's end, with an
     energy error of ~1e3 kinetic energies. Such a search is now reported."""
     with pytest.raises(IntegrationError, match="miss an event"):
-        simulate_impact(silica_pair, 0.4 * jkr.sticking_velocity(silica_pair), rtol=1e-3, atol=1e-3)
+        simulate_impact(silica_pair, 0.4 * jkr.sticking_velocity(silica_pair), rtol=1e-3, atol=1e-3, solver="Dopri8")
 
 
 def test_a_result_that_lost_the_energy_balance_is_an_error_not_a_result(silica_pair):
