@@ -12,7 +12,7 @@ any other value moves it. :func:`set_directory` does the same from Python for th
 A cached entry can never give a wrong number or a crash:
 
 * its **key** hashes everything the program is made from: the source of every module of this
-  package, the versions of the libraries it is traced and compiled with, the solver settings and
+  package that a program can be traced from (all but the CLI, reports, figures and the like), the versions of the libraries it is traced and compiled with, the solver settings and
   width, the CPU (an executable is compiled for the host's instruction set) and ``XLA_FLAGS``;
 * the **file** carries that key, its input and output shapes, the SHA-256 of its payload and the
   outputs of a fixed canary impact; on load each is checked, and the loaded executable must
@@ -181,13 +181,20 @@ def _library_versions() -> dict[str, str]:
     return versions
 
 
+#: Modules of this package that no compiled program is traced from (the command line, reports,
+#: figures, scene files, benchmarks). Every other module counts, a new one included: the list errs
+#: on the side of compiling again, never of reusing a stale program.
+NOT_TRACED = frozenset({"__main__.py", "benchmark.py", "cli.py", "figures.py", "hamaker.py", "lammps_reference.py",
+                        "latency.py", "materials.py", "oblique.py", "output.py", "report.py", "runner.py", "scene.py"})
+
+
 @cache
 def _source_hash() -> str:
-    """Every module of this package: a program is traced from several, and a hand-kept list of
-    them would go stale."""
+    """The modules of this package that a program can be traced from (all but NOT_TRACED)."""
     digest = hashlib.sha256()
     for path in sorted(Path(__file__).parent.glob("*.py")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+        if path.name not in NOT_TRACED:
+            digest.update(path.name.encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
 
 

@@ -7,11 +7,15 @@ This is the only module that brings JAX in for a simulation, and it owns three t
   context, so they compute in float64 whatever the process's ``jax_enable_x64`` is, and the
   user's own JAX code keeps its setting. The CPU settings of :mod:`dynamics.xla_cpu` are applied
   before JAX's CPU backend starts, if it has not started yet.
-* **Few program shapes.** A program is compiled per (settings, width), and the widths are a fixed
-  set: 1, 16 and 512 impacts without dense output, 1 and 16 with it. A batch is padded to the next
-  width (repeating its last impact) and long batches run in chunks of the largest, so a sweep of
-  5 speeds after one of 4 compiles nothing, and neither does one of 10⁶. Padding costs little: a
-  width-16 call of the default solver takes ~0.3 ms, a compile seconds.
+* **Two program shapes.** A program is compiled per (settings, width), and there are two widths:
+  one impact, and ``WIDE`` = 512 impacts. Batches of up to ``ONE_BY_ONE`` impacts, and every batch
+  with dense output, run one impact a call through the width-one program (the one a single impact
+  uses); longer batches are padded to a multiple of 512 (repeating their last impact) and run in
+  chunks of 512. So a sweep of 5 speeds after one of 4 compiles nothing, and neither does one of
+  10⁶ after one of 40. The width-one program is also the cheapest to build (no ``vmap`` to trace:
+  ~2.3 s to trace and compile Dopri8 here, against ~4.7 s at width 16), and a call of it takes
+  0.1–0.3 ms, so a short batch is cheaper one by one than through a wide program it would have to
+  compile first.
 * **The program cache** (:mod:`dynamics.cache`): a compiled program is read from disk when a valid
   entry exists and stored after it is compiled, each entry checked on load by a canary impact.
 """
@@ -30,11 +34,12 @@ import numpy as np
 from . import cache
 from .settings import Settings
 
-#: Widths of the compiled programs without dense output (see the module docstring).
-WIDTHS = (1, 16, 512)
-#: Widths with dense output: it holds the solver's data of every step up to max_steps, ~4 MB an
-#: impact, so such batches run in chunks of 16.
-DENSE_WIDTHS = (1, 16)
+#: The width of the vectorised program (see the module docstring).
+WIDE = 512
+#: Batches of at most this many impacts run one by one through the width-one program, and so do
+#: batches with dense output, which holds the solver's data of every step up to max_steps (~4 MB an
+#: impact).
+ONE_BY_ONE = 32
 #: A fixed impact (two 5 µm silica-like spheres at 1 m/s, a rebound) whose outputs a cached
 #: program must reproduce bit for bit: effective R*, E*, m*, gamma, speed and gap.
 CANARY = (2.5e-6, 3.7e10, 5.76e-13, 0.03, 1.0, 0.0)
@@ -67,11 +72,9 @@ def float64():
     return jax_module().enable_x64(True)
 
 
-def widths(n: int, dense: bool) -> tuple[int, int]:
-    """(program width, impacts per chunk) for a batch of n impacts."""
-    choices = DENSE_WIDTHS if dense else WIDTHS
-    width = next((w for w in choices if w >= n), choices[-1])
-    return width, width
+def width(n: int, dense: bool) -> int:
+    """The program width for a batch of n impacts."""
+    return 1 if dense or n <= ONE_BY_ONE else WIDE
 
 
 def program(width: int, settings: Settings, notify: Callable[[str], None] | None = None) -> Program:
@@ -160,13 +163,13 @@ def run(inputs: np.ndarray, settings: Settings, *, progress: bool = False, timin
     parameters first, so that a chunk holds impacts of similar cost (a vmapped solve runs as long
     as its slowest member)."""
     n = inputs.shape[0]
-    width, size = widths(n, settings.samples > 0)
-    chunk_settings = settings._replace(packed=width == 1)  # see integrator._state
-    compiled = program(width, chunk_settings, notify)
+    size = width(n, settings.samples > 0)
+    chunk_settings = settings._replace(packed=size == 1)  # see integrator._state
+    compiled = program(size, chunk_settings, notify)
     if timing is not None and compiled.source != "memory":
         timing["compile"] = timing.get("compile", 0.0) + compiled.seconds
         timing.setdefault("programs", []).append(compiled.source)
-    if n > size:
+    if size > 1 and n > size:
         from .scaling import impact_scales
 
         sc = impact_scales(*inputs[:, :5].T)
@@ -176,13 +179,13 @@ def run(inputs: np.ndarray, settings: Settings, *, progress: bool = False, timin
     chunks = [order[lo:lo + size] for lo in range(0, n, size)]
 
     def call(idx: np.ndarray) -> list[np.ndarray]:
-        pad = idx if idx.size == width else np.concatenate([idx, np.full(width - idx.size, idx[-1])])
+        pad = idx if idx.size == size else np.concatenate([idx, np.full(size - idx.size, idx[-1])])
         with float64():  # thread-local: entered in every thread that calls
             return [np.asarray(x) for x in compiled.call(inputs[pad])]
 
     start = time.perf_counter()
-    if len(chunks) == 1:  # no pool for one chunk: its start-up would cost more than it saves
-        pieces = [call(chunks[0])]
+    if len(chunks) <= (ONE_BY_ONE if size == 1 else 1):  # a pool's start-up would cost more than it saves
+        pieces = [call(idx) for idx in chunks]
     else:
         with concurrent.futures.ThreadPoolExecutor(max_workers=min(len(chunks), os.cpu_count() or 1)) as pool:
             results = pool.map(call, chunks)

@@ -18,6 +18,9 @@ def _figure(figsize, *grid, **options):
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=figsize)
+    # fixed margins that fit these figures' labels: tight_layout would draw each figure once more
+    # only to measure its text (~40 % of a figure's time, measured)
+    fig.subplots_adjust(left=0.13, right=0.97, bottom=0.1, top=0.93, hspace=0.1)
     return fig, fig.subplots(*grid, **options)
 
 
@@ -115,8 +118,47 @@ def time_unit(span: float) -> tuple[str, float]:
 
 
 def _save(fig, path: Path) -> None:
-    fig.tight_layout()
     fig.savefig(path, dpi=120)
+
+
+#: The figures of a scene run, in the order they are listed.
+SCENE_FIGURES = ("force_approach.png", "restitution.png", "time_history.png", "energy.png")
+
+
+def scene_figures(pair: Pair, result, representatives, separation: str, folder: Path) -> list[str]:
+    """Draw the figures of a scene run into ``folder`` (``result``: the batch, for the e_n points;
+    ``representatives``: up to three impacts with trajectories); returns the file names."""
+    rebound = next((r for r in representatives if not r.stuck), representatives[0])
+    draw = {
+        "force_approach.png": lambda p: force_approach(pair, representatives, separation, p),
+        "restitution.png": lambda p: restitution(pair, result, separation, p),
+        "time_history.png": lambda p: time_history(pair, representatives, separation, p),
+        "energy.png": lambda p: energy_budget(rebound, p),
+    }
+    for name in SCENE_FIGURES:
+        draw[name](Path(folder) / name)
+    return list(SCENE_FIGURES)
+
+
+def serve() -> None:
+    """The painter process of a scene run (dynamics.runner): import matplotlib and load a font at
+    once, while the parent computes; then read the arguments of :func:`scene_figures` as a pickle
+    from stdin, draw, and write the list of names (or the exception) as a pickle to stdout."""
+    import io
+    import pickle
+    import sys
+
+    fig, ax = _figure((1, 1))
+    ax.set_title("x")
+    fig.savefig(io.BytesIO(), format="png")
+    job = sys.stdin.buffer.read()
+    if not job:  # the parent needs no figures after all
+        return
+    try:
+        answer = scene_figures(*pickle.loads(job))
+    except Exception as exc:  # handed to the parent, which raises it
+        answer = exc
+    pickle.dump(answer, sys.stdout.buffer)
 
 
 def interaction_energy(pair: Pair, A: float, path: Path) -> None:

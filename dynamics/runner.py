@@ -17,21 +17,19 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import figures, jkr, regime, report
+from .output import OutputFolder
 from .results import ImpactResult
 from .scene import Scene
 
 #: Sweeps of at most this many impacts take the figures' dense output from the batch (see
-#: run_scene): the widest program with dense output (dynamics.executor.DENSE_WIDTHS).
-DENSE_FIGURE_SWEEP = 16
+#: run_scene): those that run one impact a call anyway (dynamics.executor.ONE_BY_ONE).
+DENSE_FIGURE_SWEEP = 32
 
 
 @dataclass
@@ -84,7 +82,26 @@ class SceneRun:
 
 
 def run_scene(scene: Scene, out_dir: str | Path | None = None, *, progress: bool = True) -> SceneRun:
-    """Compute the scene's requests; write results (and figures) to ``out_dir`` if given."""
+    """Compute the scene's requests; write results (and figures) to ``out_dir`` if given, replacing
+    an earlier run there as a whole (:mod:`dynamics.output`). An unusable ``out_dir`` is refused
+    before any work."""
+    folder = OutputFolder(out_dir) if out_dir is not None else None
+    painter = _start_painter() if folder is not None and scene.wants("figures") else None
+    try:
+        run = _compute(scene, progress)
+        if folder is not None:
+            _write_files(run, folder, painter)
+            folder.commit()
+    finally:
+        if folder is not None:
+            folder.discard()
+        if painter is not None and painter.poll() is None:  # an error before the figures: no job for it
+            painter.kill()
+            painter.wait()
+    return run
+
+
+def _compute(scene: Scene, progress: bool) -> SceneRun:
     pair, rule, v = scene.pair, scene.separation, scene.velocities
     run = SceneRun(scene, jkr.jkr_constants(pair), jkr.impact_outcomes(pair, v, rule))
     options = dict(gap=scene.gap, separation=rule, rtol=scene.rtol, atol=scene.atol, solver=scene.solver, max_steps=scene.max_steps)
@@ -106,8 +123,6 @@ def run_scene(scene: Scene, out_dir: str | Path | None = None, *, progress: bool
         else:
             traced = simulate_impacts(pair, v[picks], trajectory=True, progress=progress, **options)
             run.representatives = [traced[i] for i in range(len(traced))]
-    if out_dir is not None:
-        _write_outputs(run, Path(out_dir))
     return run
 
 
@@ -125,48 +140,63 @@ def representative_impacts(result: ImpactResult, v_stick: float) -> list[int]:
     return list(dict.fromkeys(picks))
 
 
-def _write_outputs(run: SceneRun, out: Path) -> None:
-    """Write every file into a fresh sibling folder first, then move them in: a failure part-way
-    leaves the output folder as it was."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
+def _start_painter():
+    """A process that imports matplotlib while this one computes and then draws the figures while
+    this one writes the rest: matplotlib's import and the drawing were ~1 s of a warm default run.
+    A plain interpreter (:func:`dynamics.figures.serve`), not multiprocessing, which would import the
+    caller's main module again. None where no process can be started."""
+    import subprocess
+    import sys
+
     try:
-        names = _write_files(run, staging)
-        out.mkdir(exist_ok=True)
-        for name in names:
-            os.replace(staging / name, out / name)
-        run.files = [str(out / n) for n in names]
-        (out / "results.json").write_text(json.dumps(run.as_json(), indent=1))  # now lists the files too
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        return subprocess.Popen([sys.executable, "-c", "from dynamics.figures import serve; serve()"],
+                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    except OSError:
+        return None
 
 
-def _write_files(run: SceneRun, folder: Path) -> list[str]:
-    scene, names = run.scene, ["results.json"]
-    (folder / "results.json").write_text(json.dumps(run.as_json(), indent=1))
+def _draw(painter, args: tuple) -> None:
+    """The figures, drawn by ``painter`` or, if it is missing or fails, in this process."""
+    import pickle
+
+    if painter is not None:
+        try:
+            answer = pickle.loads(painter.stdout.read())
+            painter.wait()
+        except Exception:  # the process died or answered nonsense: draw here instead
+            answer = None
+        if isinstance(answer, Exception):
+            raise answer
+        if answer is not None:
+            return
+    figures.scene_figures(*args)
+
+
+def _write_files(run: SceneRun, folder: OutputFolder, painter) -> None:
+    """Every requested file into the staging folder; the figures by ``painter`` if there is one."""
+    scene, staging = run.scene, folder.staging
+    names = ["results.json"] + [name for request, name in (("verification", "verification.txt"), ("trajectories",
+                                "trajectories.npz")) if scene.wants(request)]
+    names += list(figures.SCENE_FIGURES) if scene.wants("figures") else []
+    run.files = [str(folder.path / n) for n in names]
+    job = (scene.pair, run.result, run.representatives, scene.separation, staging)
+    if painter is not None:  # hand the drawing over first, then write the rest meanwhile
+        import pickle
+
+        try:
+            painter.stdin.write(pickle.dumps(job))
+            painter.stdin.close()
+        except OSError:  # it died: draw here
+            painter = None
+    (staging / "results.json").write_text(json.dumps(run.as_json(), indent=1))
     if scene.wants("verification"):
-        (folder / "verification.txt").write_text(run.text() + "\n")
-        names.append("verification.txt")
+        (staging / "verification.txt").write_text(run.text() + "\n")
     if scene.wants("trajectories"):
         arrays = {f"impact{i}_{k}": getattr(t, k) for i, t in enumerate(run.result.trajectory)
                   for k in ("t", "alpha", "alpha_dot", "Fn", "a", "kinetic", "potential", "dissipated")}
-        np.savez_compressed(folder / "trajectories.npz", v_impact=run.result.v_impact, **arrays)
-        names.append("trajectories.npz")
+        np.savez_compressed(staging / "trajectories.npz", v_impact=run.result.v_impact, **arrays)
     if scene.wants("figures"):
-        drawn = [
-            ("force_approach.png", lambda p: figures.force_approach(scene.pair, run.representatives, scene.separation, p)),
-            ("restitution.png", lambda p: figures.restitution(scene.pair, run.result, scene.separation, p)),
-            ("time_history.png", lambda p: figures.time_history(scene.pair, run.representatives, scene.separation, p)),
-            ("energy.png", lambda p: figures.energy_budget(_first_rebound(run.representatives), p)),
-        ]
-        for name, draw in drawn:
-            draw(folder / name)
-            names.append(name)
-    return names
-
-
-def _first_rebound(impacts: list[ImpactResult]) -> ImpactResult:
-    return next((r for r in impacts if not r.stuck), impacts[0])
+        _draw(painter, job)
 
 
 def _finite_or_none(x):

@@ -70,14 +70,16 @@ def test_a_stored_program_is_read_back_and_gives_the_same_numbers(silica_pair, s
 
 
 def test_batches_of_other_sizes_reuse_the_program(silica_pair, store):
-    """A fixed set of widths: 4 speeds, then 5, 9 and 16, compile one program between them."""
+    """Two widths: one impact, 4, 5, 17 and 32 impacts share the width-one program; 40 and 700 (two
+    chunks) the wide one."""
     vs = jkr.sticking_velocity(silica_pair)
     compiled = cache.stats["compiled"]
-    for n in (4, 5, 9, 16):
+    simulate_impact(silica_pair, 2 * vs)
+    for n in (4, 5, 17, 32):
         simulate_impacts(silica_pair, vs * np.linspace(1.5, 3.0, n))
     assert cache.stats["compiled"] == compiled + 1
-    simulate_impacts(silica_pair, vs * np.linspace(1.5, 3.0, 17))
-    simulate_impacts(silica_pair, vs * np.linspace(1.5, 3.0, 700))  # two chunks of the same width
+    for n in (40, 700):
+        simulate_impacts(silica_pair, vs * np.linspace(1.5, 3.0, n))
     assert cache.stats["compiled"] == compiled + 2
 
 
