@@ -116,7 +116,11 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     from .runner import run_scene
 
-    run = run_scene(scene, out, progress=not (args.json or args.quiet))
+    try:
+        run = run_scene(scene, out, progress=not (args.json or args.quiet))
+    except InputError as exc:  # an unusable output folder, refused before any work
+        print(f"jkr-impact: error: {exc}", file=sys.stderr)
+        return 2
     print(json.dumps(run.as_json(), indent=1) if args.json else run.text())
     return 0
 
