@@ -212,11 +212,14 @@ def c_core_rows(case: Case, tolerances, repeat: int = 20) -> tuple[list[Row], st
     cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
     if not cc:
         return [], "no C compiler"
+    from fmu.variables import c_header
+
     src = Path(str(resources.files("fmu")))
     with tempfile.TemporaryDirectory() as tmp:
         exe = Path(tmp) / "bench_core"
-        subprocess.run([cc, "-std=c99", "-O2", f"-I{src / 'src'}", str(src / "bench" / "bench_core.c"), str(src / "src" / "jkr_model.c"),
-                        "-o", str(exe), "-lm"], check=True, capture_output=True)
+        (Path(tmp) / "jkr_variables.h").write_text(c_header())  # generated, as for the FMU (fmu.build)
+        subprocess.run([cc, "-std=c99", "-O2", f"-I{src / 'src'}", f"-I{tmp}", str(src / "bench" / "bench_core.c"),
+                        str(src / "src" / "jkr_model.c"), "-o", str(exe), "-lm"], check=True, capture_output=True)
         rows = []
         speeds = np.tile(case.v, repeat)
         for tol in tolerances:

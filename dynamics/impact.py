@@ -31,12 +31,11 @@ from . import validation as check
 from .bodies import Pair
 from .results import ImpactResult, IntegrationError, Trajectory
 from .scaling import Scales, impact_scales
-from .settings import SOLVER_NAMES, Settings
+from .settings import DEFAULTS, Settings, check_field
 
 __all__ = ["simulate_impact", "simulate_impacts", "ImpactResult", "IntegrationError", "Trajectory", "bound_oscillation"]
 
-#: The accurate setting: |e_n − closed form| ≤ 1e-9 over the documented range (docs/numerics.md).
-DEFAULT_SOLVER, DEFAULT_RTOL, DEFAULT_ATOL = "Dopri8", 1e-12, 1e-12
+DEFAULT_SOLVER, DEFAULT_RTOL, DEFAULT_ATOL, DEFAULT_MAX_STEPS = (DEFAULTS[k] for k in ("solver", "rtol", "atol", "max_steps"))
 
 
 def simulate_impact(
@@ -50,7 +49,7 @@ def simulate_impact(
     solver: str = DEFAULT_SOLVER,
     trajectory: bool = False,
     samples: int = 400,
-    max_steps: int = 4096,
+    max_steps: int = DEFAULT_MAX_STEPS,
 ) -> ImpactResult:
     """Integrate one head-on impact of ``pair`` at approach speed ``v_impact`` [m/s].
 
@@ -82,7 +81,7 @@ def simulate_impacts(
     solver: str = DEFAULT_SOLVER,
     trajectory: bool = False,
     samples: int = 400,
-    max_steps: int = 4096,
+    max_steps: int = DEFAULT_MAX_STEPS,
     progress: bool = False,
 ) -> ImpactResult:
     """Many impacts in one compiled, vectorised call; same numbers as :func:`simulate_impact`.
@@ -212,12 +211,9 @@ def _broadcast_inputs(pairs, v_impact) -> tuple[list[Pair], np.ndarray]:
 
 def _settings(solver, rtol, atol, max_steps, samples: int, **given) -> Settings:
     """Checked solver settings; ``samples`` (0 for no dense output) is checked by the caller."""
-    check.choice("solver", solver, SOLVER_NAMES)
-    rtol = check.real("rtol", rtol, low=1e-15, high=1e-2, low_open=False)
-    atol = check.real("atol", atol, low=1e-15, high=1e-2, low_open=False)
-    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 16:
-        raise check.InputError(f"max_steps = {max_steps!r} is not valid; valid range: integer ≥ 16")
-    return Settings(solver=solver, rtol=rtol, atol=atol, max_steps=max_steps, samples=samples, **given)
+    given.update((key, check_field(key, value)) for key, value in
+                 (("solver", solver), ("rtol", rtol), ("atol", atol), ("max_steps", max_steps)))
+    return Settings(samples=samples, **given)
 
 
 def _trajectory(r: ImpactResult, samples: np.ndarray, sc: Scales, m: float, gap: float) -> Trajectory:

@@ -18,7 +18,7 @@ from . import hamaker, jkr
 from . import materials as library
 from . import validation as check
 from .bodies import Material, Pair, Sphere, Wall
-from .settings import SOLVER_NAMES
+from . import settings
 
 #: What a scene can ask for, cheapest first (docs/scenes.md says what each one costs).
 REQUESTS = ("outcomes", "verification", "trajectories", "figures")
@@ -142,13 +142,7 @@ def _build(data: dict, where: _Locator, source: str) -> Scene:
     pair = Pair(body1, body2, _gamma(contact, s0, where), s0=s0)
     velocities = _velocities(data.get("impact", {}), pair, separation, where)
     impact = data.get("impact", {})
-    solver = data.get("solver", {})
-    method = solver.get("method", "Dopri8")
-    if method not in SOLVER_NAMES:
-        raise where.error("solver", "method", f"{method!r} is not valid; choose one of {', '.join(map(repr, SOLVER_NAMES))}")
-    max_steps = solver.get("max_steps", 4096)
-    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 16:
-        raise where.error("solver", "max_steps", f"{max_steps!r} is not valid; valid range: integer ≥ 16")
+    solver = _solver(data.get("solver", {}), where)
     requests = data.get("output", {}).get("requests", ["outcomes", "verification"])
     if not isinstance(requests, list) or not requests or any(r not in REQUESTS for r in requests):
         raise where.error("output", "requests", f"{requests!r} is not valid; give a non-empty list of {', '.join(map(repr, REQUESTS))}")
@@ -161,13 +155,25 @@ def _build(data: dict, where: _Locator, source: str) -> Scene:
         separation=separation,
         velocities=velocities,
         gap=where.real("impact", "gap", impact.get("gap", 0.0), low=0.0, low_open=False),
-        solver=method,
-        rtol=where.real("solver", "rtol", solver.get("rtol", 1e-12), low=1e-15, high=1e-2, low_open=False),
-        atol=where.real("solver", "atol", solver.get("atol", 1e-12), low=1e-15, high=1e-2, low_open=False),
-        max_steps=max_steps,
+        **solver,
         requests=tuple(dict.fromkeys(requests)),
         source=source,
     )
+
+
+#: Scene keys of [solver] and the settings they give (dynamics.settings).
+_SOLVER_KEYS = {"method": "solver", "rtol": "rtol", "atol": "atol", "max_steps": "max_steps"}
+
+
+def _solver(table: dict, where: _Locator) -> dict:
+    """The [solver] table as checked settings, defaults filled in (dynamics.settings.DEFAULTS)."""
+    out = {}
+    for key, setting in _SOLVER_KEYS.items():
+        try:
+            out[setting] = settings.check_field(setting, table.get(key, settings.DEFAULTS[setting]), f"solver.{key}")
+        except check.InputError as exc:
+            raise where.error("solver", key, str(exc), named=True) from None
+    return out
 
 
 def _reject_unknown(table: dict, known: set[str], name: str, where: _Locator) -> None:

@@ -12,14 +12,41 @@ from typing import NamedTuple
 #: The diffrax solvers a program can use (dynamics.integrator.SOLVERS maps them to their classes).
 SOLVER_NAMES = ("Tsit5", "Dopri5", "Dopri8")
 
+# The solver settings a user gives, with their defaults and valid ranges: one definition for the
+# Python API (dynamics.impact), the scene files (dynamics.scene) and the FMU (fmu.variables writes
+# the tolerance range and default into the model description and its C header).
+#: The accurate setting: |e_n − closed form| ≤ 1e-9 over the documented range (docs/numerics.md).
+DEFAULTS = {"solver": "Dopri8", "rtol": 1e-12, "atol": 1e-12, "max_steps": 4096}
+#: rtol and atol, on the dimensionless state: below 1e-14 steps drown in rounding; above 1e-3 a
+#: slow impact's energy balance is lost with any of the solvers (docs/numerics.md, Loose tolerances).
+TOLERANCE = {"low": 1e-14, "high": 1e-3, "low_open": False}
+#: Steps of one solve. Without dense output a solve's memory does not grow with it; with a
+#: trajectory it holds ~0.8 kB a step (2**22 steps took 3.3 GB), so 2**20 keeps one under ~1 GB.
+MAX_STEPS = (16, 1 << 20)
+
+
+def check_field(key: str, value, label: str | None = None):
+    """``value`` of the solver setting ``key`` (solver, rtol, atol or max_steps), checked against its
+    range; the error names ``label`` (default: the key)."""
+    from . import validation as check
+
+    label = label or key
+    if key == "solver":
+        return check.choice(label, value, SOLVER_NAMES)
+    if key in ("rtol", "atol"):
+        return check.real(label, value, **TOLERANCE)
+    if key == "max_steps":
+        return check.integer(label, value, *MAX_STEPS)
+    raise KeyError(key)
+
 
 class Settings(NamedTuple):
     """Static solver settings (hashable: one compiled program per distinct value)."""
 
-    solver: str = "Dopri8"
-    rtol: float = 1e-12
-    atol: float = 1e-12
-    max_steps: int = 4096
+    solver: str = DEFAULTS["solver"]
+    rtol: float = DEFAULTS["rtol"]
+    atol: float = DEFAULTS["atol"]
+    max_steps: int = DEFAULTS["max_steps"]
     samples: int = 0  # points of dense output per phase; 0 stores no trajectory
     packed: bool = False  # state layout, see integrator._state: True for single impacts, False for batches
     hidden_turns: bool = True  # whether a step can pass s_sep and turn back inside it (see integrator.contact)

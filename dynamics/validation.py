@@ -41,6 +41,17 @@ def real(
     return x
 
 
+def integer(field: str, value: object, low: int | None = None, high: int | None = None) -> int:
+    """Return ``value`` as an int, or raise :class:`InputError` if it is not an integer (bools are
+    not) in [low, high]."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or \
+            (low is not None and value < low) or (high is not None and value > high):
+        valid = "integer" + (f" in [{low}, {high}]" if low is not None and high is not None else
+                             f" ≥ {low}" if low is not None else f" ≤ {high}" if high is not None else "")
+        raise InputError(f"{field} = {value!r} is not valid; valid range: {valid}")
+    return int(value)
+
+
 def real_array(field: str, values: object, **bounds) -> np.ndarray:
     """Vector form of :func:`real`: every element checked, the first offender named."""
     shape = np.shape(values)

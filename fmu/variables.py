@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from dynamics.settings import DEFAULTS, TOLERANCE
+
 
 @dataclass(frozen=True)
 class Variable:
@@ -36,7 +38,8 @@ VARIABLES = [
     Variable("gamma", 9, "Real", "parameter", 0.03, "J/m2", "surface energy, Fc = 3 pi gamma R* (work of adhesion w = 2 gamma)"),
     Variable("v0", 10, "Real", "parameter", 0.05257907, "m/s", "initial approach speed (>= 0)"),
     Variable("gap0", 11, "Real", "parameter", 1e-9, "m", "initial surface gap (>= 0; 0 starts in contact at alpha = 0)"),
-    Variable("rtol", 12, "Real", "parameter", 1e-12, "1", "integrator tolerance on the dimensionless state, in [1e-14, 1e-3]"),
+    Variable("rtol", 12, "Real", "parameter", DEFAULTS["rtol"], "1",
+             f"integrator tolerance on the dimensionless state, in [{TOLERANCE['low']:g}, {TOLERANCE['high']:g}]"),
     Variable("wall", 20, "Boolean", "parameter", False, "", "body 2 is an immovable flat wall"),
     Variable("equilibrium_start", 21, "Boolean", "parameter", False, "",
              "start at rest in equilibrium contact under the initial F_ext (v0 and gap0 ignored)"),
@@ -59,9 +62,13 @@ UNITS = {"s": {"s": 1}, "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "N": {"kg": 1, 
 
 
 def c_header() -> str:
-    """``jkr_variables.h``: the value references as C constants."""
+    """``jkr_variables.h``: the value references as C constants, and the tolerance range (one
+    definition with the Python API: dynamics.settings)."""
     lines = ["/* Generated from fmu/variables.py: value references of the JKRImpact FMU. */",
-             "#ifndef JKR_VARIABLES_H", "#define JKR_VARIABLES_H", "enum {"]
+             "#ifndef JKR_VARIABLES_H", "#define JKR_VARIABLES_H",
+             f"#define JKR_RTOL_MIN {TOLERANCE['low']!r}", f"#define JKR_RTOL_MAX {TOLERANCE['high']!r}",
+             f"#define JKR_RTOL_DEFAULT {DEFAULTS['rtol']!r}", "#define JKR_STR_(x) #x", "#define JKR_STR(x) JKR_STR_(x)",
+             "enum {"]
     lines += [f"    {v.c_name} = {v.vr}," for v in VARIABLES]
     lines += ["};", "", "static inline const char *jkr_variable_name(unsigned vr) {", "    switch (vr) {"]
     lines += [f'    case {v.c_name}: return "{v.name}";' for v in VARIABLES]

@@ -1,5 +1,6 @@
 /* The jkr-impact model core; see jkr_model.h. Equation numbers are the seed's (docs/physics.md). */
 #include "jkr_model.h"
+#include "jkr_variables.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -28,7 +29,7 @@ void jkr_default_parameters(JKRParameters *p) {
     p->separation = JKR_SEPARATION_ALPHA_S;
     p->v0 = 0.05257907; /* 2 v_s of this pair */
     p->gap0 = 1e-9;
-    p->rtol = 1e-12;
+    p->rtol = JKR_RTOL_DEFAULT;
     p->equilibrium_start = 0;
 }
 
@@ -49,7 +50,8 @@ int jkr_check_parameters(const JKRParameters *p, char *msg, size_t n) {
     if (!isfinite(p->gamma) || p->gamma < 0.0) return bad(msg, n, "gamma", p->gamma, "must be finite and >= 0");
     if (!isfinite(p->v0) || p->v0 < 0.0) return bad(msg, n, "v0", p->v0, "must be finite and >= 0");
     if (!isfinite(p->gap0) || p->gap0 < 0.0) return bad(msg, n, "gap0", p->gap0, "must be finite and >= 0");
-    if (!isfinite(p->rtol) || p->rtol < 1e-14 || p->rtol > 1e-3) return bad(msg, n, "rtol", p->rtol, "must lie in [1e-14, 1e-3]");
+    if (!isfinite(p->rtol) || p->rtol < JKR_RTOL_MIN || p->rtol > JKR_RTOL_MAX)
+        return bad(msg, n, "rtol", p->rtol, "must lie in [" JKR_STR(JKR_RTOL_MIN) ", " JKR_STR(JKR_RTOL_MAX) "]");
     if (p->separation != JKR_SEPARATION_ALPHA_S && p->separation != JKR_SEPARATION_PULL_OFF)
         return bad(msg, n, "separation", p->separation, "must be 0 (alpha_s) or 1 (pull_off)");
     return JKR_OK;
