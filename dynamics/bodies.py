@@ -15,6 +15,9 @@ from functools import cached_property
 from . import validation as check
 
 NU_RANGE = dict(low=-1.0, high=0.5, low_open=True, high_open=False)
+#: The magnitudes a derived quantity must lie within: normal floats, with room for the products the
+#: scaling forms of them (dynamics.scaling).
+NORMAL = (1e-300, 1e300)
 
 
 @dataclass(frozen=True)
@@ -130,6 +133,37 @@ class Pair:
             raise check.InputError("pair.body1 and pair.body2 are both walls; at least one must be a Sphere")
         object.__setattr__(self, "gamma", check.real("pair.gamma", self.gamma, low=0.0, low_open=False))
         object.__setattr__(self, "s0", check.real("pair.s0", self.s0, low=0.0))
+        self._check_derived()
+
+    def _check_derived(self) -> None:
+        """Every quantity derived from the bodies must be a normal float, or the pair cannot be
+        simulated (radii, moduli or masses so small or large that R*, E*, m* or the JKR scales
+        under- or overflow): refused here, naming the quantity, instead of failing later."""
+        from . import regime  # (regime imports this module)
+        from .scaling import jkr_length
+
+        def derived():
+            yield "R_eff", lambda: self.R_eff, "the radii"
+            yield "E_eff", lambda: self.E_eff, "the moduli and Poisson's ratios"
+            yield "m_eff", lambda: self.m_eff, "the radii, densities and masses"
+            if self.gamma > 0.0:
+                yield "JKR contact radius (pi·gamma·R*²/E*)^(1/3)", lambda: float(jkr_length(self.R_eff, self.E_eff, self.gamma)), \
+                    "gamma, the radii and moduli"
+                yield "JKR energy scale E*·A⁵/R*²", lambda: self.E_eff * float(jkr_length(self.R_eff, self.E_eff, self.gamma)) ** 5 / \
+                    self.R_eff**2, "gamma, the radii and moduli"
+                yield "JKR energy per mass E*·A⁵/(R*²·m*)", lambda: \
+                    self.E_eff * float(jkr_length(self.R_eff, self.E_eff, self.gamma)) ** 5 / self.R_eff**2 / self.m_eff, \
+                    "gamma, the radii, moduli and masses"
+                yield "Tabor parameter", lambda: regime.tabor_parameter(self), "s0, gamma, the radii and moduli"
+        for name, value, inputs in derived():
+            try:
+                x = value()
+            except (ZeroDivisionError, OverflowError):
+                x = math.nan
+            if not (math.isfinite(x) and x >= NORMAL[0] and x <= NORMAL[1]):
+                value_text = "under- or overflows" if math.isnan(x) else f"= {x:.6g}"
+                raise check.InputError(f"pair: {name} {value_text}; valid range: [{NORMAL[0]:g}, {NORMAL[1]:g}] "
+                                       f"(check {inputs})")
 
     @classmethod
     def from_work_of_adhesion(cls, body1: Body, body2: Body, w: float, **kwargs) -> "Pair":

@@ -30,7 +30,10 @@ from . import branch, executor, jkr, program, regime
 from . import validation as check
 from .bodies import Pair
 from .results import ImpactResult, IntegrationError, Trajectory
-from .scaling import Scales, impact_scales
+from .scaling import Scales, impact_scales, normal
+
+#: The program's scale columns that must be normal floats (dynamics.scaling.representable).
+SCALES_CHECKED = ("A", "alpha0", "F0", "energy", "V", "T")
 from .settings import DEFAULTS, Settings, check_field
 
 __all__ = ["simulate_impact", "simulate_impacts", "ImpactResult", "IntegrationError", "Trajectory", "bound_oscillation"]
@@ -101,6 +104,8 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
     result of the one impact (float fields)."""
     gap = check.real("gap", gap, low=0.0, low_open=False)
     jkr.separation_rule(separation)
+    if not isinstance(trajectory, bool):
+        raise check.InputError(f"trajectory = {trajectory!r} is not valid; give True or False")
     if trajectory and (isinstance(samples, bool) or not isinstance(samples, int) or samples < 2):
         raise check.InputError(f"samples = {samples!r} is not valid for a trajectory; valid range: integer ≥ 2")
     settings = _settings(solver, rtol, atol, max_steps, samples if trajectory else 0, separation=separation,
@@ -120,6 +125,11 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
     notify = _tell_stderr if progress else None
     rows, dense = executor.run(inputs, settings, progress=progress, timing=timing, notify=notify)
     values = dict(zip(program.RESULTS, np.ascontiguousarray(rows[:, :len(program.RESULTS)].T)))
+    # speeds whose scales under- or overflow are refused: the program's own scales, checked here
+    # (the same expressions as dynamics.scaling.representable, so no extra work for the common case)
+    with np.errstate(over="ignore"):
+        ok = normal(v * v, values["kinetic_energy"], *(program.column(rows, name) for name in SCALES_CHECKED))
+    jkr.check_representable(v, properties, ok=ok)
     constants = [jkr.jkr_constants(p) for p in distinct.values()]
     Ws = np.array([c.work_of_separation(separation) for c in constants])[which]
     v_stick = np.array([c.sticking_velocity(separation) for c in constants])[which]
@@ -268,7 +278,8 @@ def bound_oscillation(pair: Pair, v_impact: float, periods: int = 10_000, *, sep
     sc = impact_scales(pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, v)
     k, v0 = float(sc.kappa), v / float(sc.V)
     period_tau, period_t = jkr.oscillation_period(k, v0, separation)
-    settings = _settings(solver, rtol, atol, max(4096, 200 * periods), 0, packed=True)
+    # no dense output: a solve's memory does not grow with its steps, so this may pass MAX_STEPS
+    settings = _settings(solver, rtol, atol, DEFAULT_MAX_STEPS, 0, packed=True)._replace(max_steps=max(4096, 200 * periods))
     with executor.float64():
         from .integrator import free_oscillation  # diffrax only when a program is traced (dynamics.settings)
 

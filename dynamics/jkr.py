@@ -22,7 +22,7 @@ import numpy as np
 from . import branch
 from . import validation as check
 from .bodies import Pair
-from .scaling import impact_scales, jkr_length
+from .scaling import impact_scales, jkr_length, representable, speed_range
 
 #: Separation rules; each is also the name of its point in :data:`dynamics.branch.CUBE_RATIO`.
 SEPARATION_RULES = ("alpha_s", "pull_off")
@@ -239,15 +239,21 @@ def sticking_velocity(pair: Pair, separation: str = "alpha_s") -> float:
 
 
 def restitution(pair: Pair, v_impact, separation: str = "alpha_s"):
-    """Closed-form coefficient of restitution e_n = [1 − (v_s/v_ni)²]^½ (8.122); 0 if v_ni ≤ v_s."""
-    return restitution_at(np.asarray(v_impact, dtype=np.float64), sticking_velocity(pair, separation))
+    """Closed-form coefficient of restitution e_n = [1 − (v_s/v_ni)²]^½ (8.122); 0 if v_ni ≤ v_s.
+    ``v_impact``: a speed ≥ 0 or an array of them [m/s]."""
+    v = check.real_array("v_impact", v_impact, low=0.0, low_open=False, allow_inf=False)
+    return restitution_at(v, sticking_velocity(pair, separation))
 
 
 def restitution_at(v, v_stick):
     """e_n = [1 − (v_s/v)²]^½ (8.122) at speeds ``v`` for sticking velocities ``v_stick``
-    (broadcast together), written as sqrt((v − v_s)(v + v_s))/v so that it keeps full accuracy
-    near v_s; 0 where v ≤ v_s."""
-    return np.where(v > v_stick, np.sqrt(np.maximum((v - v_stick) * (v + v_stick), 0.0)) / np.where(v > 0, v, 1.0), 0.0)
+    (broadcast together), written as sqrt(v − v_s)·sqrt(v + v_s)/v: v − v_s is exact near v_s
+    (so full accuracy there) and nothing is squared (so no overflow for any finite v); 0 where
+    v ≤ v_s."""
+    above = v > v_stick
+    gap = np.where(above, v - v_stick, 0.0)
+    # (mathematically below 1; the three roundings can reach 1 + 2e-16 for v ≫ v_s)
+    return np.where(above, np.minimum(np.sqrt(gap) * np.sqrt(v + v_stick) / np.where(above, v, 1.0), 1.0), 0.0)
 
 
 # --- quantities of impacts, vectorised: root finding and quadrature of the energy integral ---
@@ -324,7 +330,7 @@ def contact_time(pair: Pair, v_impact, separation: str = "alpha_s"):
     sweep is computed at once (:func:`_contact_legs`)."""
     separation_rule(separation)
     scalar = np.ndim(v_impact) == 0
-    v = np.atleast_1d(check.real_array("v_impact", v_impact, low=0.0))
+    v = impact_speeds(pair, v_impact)
     out = np.full(v.shape, np.inf)
     rebound = v > sticking_velocity(pair, separation)
     fast = v[rebound]
@@ -348,11 +354,36 @@ def hertz_contact_time(pair: Pair, v_impact: float) -> float:
     return float(0.8 * beta * alpha_max / v)
 
 
+def impact_speeds(pair: Pair, v_impact, field: str = "v_impact") -> np.ndarray:
+    """``v_impact`` as a 1-D float array of speeds the pair's scales can represent, or InputError
+    naming the first one outside them (:func:`check_representable`)."""
+    if not isinstance(pair, Pair):
+        raise check.InputError(f"pair = {pair!r} is not a Pair")
+    v = np.atleast_1d(check.real_array(field, v_impact, low=0.0))
+    if v.ndim != 1:
+        raise check.InputError(f"{field} must be a scalar or a 1-D sequence of speeds, got shape {v.shape}")
+    check_representable(v, np.array([[pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma]]), field)
+    return v
+
+
+def check_representable(v: np.ndarray, properties: np.ndarray, field: str = "v_impact", ok: np.ndarray | None = None) -> None:
+    """Raise InputError naming the first speed whose scales would under- or overflow
+    (:func:`dynamics.scaling.representable`, or ``ok`` where the caller has it) for its pair's R*,
+    E*, m*, gamma (rows of ``properties``, one per speed or one for all), with the pair's valid range."""
+    ok = representable(*properties.T, v) if ok is None else ok
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        low, high = speed_range(*properties[min(i, len(properties) - 1)])
+        name = f"{field}[{i}]" if v.size > 1 else field
+        raise check.InputError(f"{name} = {v[i]:.6g} m/s is out of range for this pair: its scales would under- or "
+                               f"overflow; valid range: [{low:.6g}, {high:.6g}] m/s")
+
+
 def impact_outcomes(pair: Pair, v_impact, separation: str = "alpha_s") -> dict[str, np.ndarray]:
     """Closed-form outcome of impacts at speeds ``v_impact`` (no time integration): e_n and the
     rebound speed (8.122), whether the pair sticks, the energy lost (Ws for a rebound, the whole
     impact energy for a stuck pair), and the state at maximum compression from the energy balance."""
-    v = np.atleast_1d(check.real_array("v_impact", v_impact, low=0.0))
+    v = impact_speeds(pair, v_impact)
     e_n = restitution(pair, v, separation)
     sc = impact_scales(pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, v)
     s_max = max_compression_s(sc.kappa, v / sc.V)

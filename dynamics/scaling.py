@@ -29,6 +29,50 @@ class Scales:
     T: np.ndarray
 
 
+def representable(R, E, m, gamma, v) -> np.ndarray:
+    """Where impacts at speeds ``v`` have every scale of :func:`impact_scales`, v² and the kinetic
+    energy m*·v²/2 within :data:`dynamics.bodies.NORMAL` (normal floats with room for the products
+    the solver forms): only there can they be simulated without under- or overflow. The compiled
+    program evaluates the same expressions, in the same order."""
+    with np.errstate(all="ignore"):
+        sc = impact_scales(R, E, m, gamma, v)
+        v = np.asarray(v, dtype=np.float64)
+        return normal(v * v, 0.5 * np.asarray(m) * v * v, sc.A, sc.alpha0, sc.F0, sc.energy, sc.V, sc.T)
+
+
+def normal(*values) -> np.ndarray:
+    """Where every one of ``values`` (broadcast together) lies within :data:`dynamics.bodies.NORMAL`."""
+    from .bodies import NORMAL
+
+    ok = True
+    for x in values:
+        ok = ok & (x >= NORMAL[0]) & (x <= NORMAL[1])
+    return np.asarray(ok)
+
+
+def speed_range(R: float, E: float, m: float, gamma: float) -> tuple[float, float]:
+    """The lowest and highest speed [m/s] that :func:`representable` admits for one pair (to 1e-12
+    relative: a grid of decades, then bisection in log v), for error messages."""
+    grid = np.logspace(-320.0, 308.0, 629)
+    ok = representable(R, E, m, gamma, grid)
+    if not ok.any():
+        return float("nan"), float("nan")
+    first, last = np.flatnonzero(ok)[[0, -1]]
+
+    def edge(inside: float, outside: float) -> float:
+        for _ in range(60):
+            middle = float(np.sqrt(inside) * np.sqrt(outside))
+            if bool(representable(R, E, m, gamma, middle)):
+                inside = middle
+            else:
+                outside = middle
+        return inside
+
+    low = grid[first] if first == 0 else edge(grid[first], grid[first - 1])
+    high = grid[last] if last == grid.size - 1 else edge(grid[last], grid[last + 1])
+    return float(low), float(high)
+
+
 def jkr_length(R, E, gamma, xp=np):
     """The JKR contact-radius scale (pi·gamma·R*²/E*)^(1/3) [m]; zero for gamma = 0."""
     return xp.cbrt(np.pi * gamma * R**2 / E)

@@ -67,6 +67,9 @@ def load_scene(path: str | Path) -> Scene:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise SceneError(f"cannot read scene file {str(path)!r}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"{path}: not a text file in UTF-8 (byte {exc.start} is {exc.object[exc.start:exc.start + 1]!r}); "
+                         "a scene file is TOML text") from None
     return parse_scene(text, source=str(path))
 
 
@@ -80,6 +83,8 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SceneError(f"{source}: nested too deeply to be a scene (arrays or tables inside each other)") from None
     where = _Locator(text, source)
     try:
         return _build(data, where, source)
@@ -289,6 +294,9 @@ def _list_or_range(value, key: str, where: _Locator) -> np.ndarray:
     if not isinstance(value, list):
         value = [value]
     try:
-        return np.atleast_1d(check.real_array(f"impact.{key}", value, low=0.0))
+        values = np.atleast_1d(check.real_array(f"impact.{key}", value, low=0.0))
     except check.InputError as exc:
         raise where.error("impact", key, str(exc), named=True) from None
+    if values.ndim != 1:
+        raise where.error("impact", key, f"must be a number or a flat list of numbers, got a nested list of shape {values.shape}")
+    return values

@@ -13,7 +13,11 @@ class InputError(ValueError):
 
 
 def _describe(value: object) -> str:
-    return repr(value) if not isinstance(value, float) else f"{value:.6g}"
+    """The value as given: short for a float when that loses nothing (0.5000001 stays itself)."""
+    if not isinstance(value, float):
+        return repr(value)
+    short = f"{value:.6g}"
+    return short if float(short) == value else repr(value)
 
 
 def real(
@@ -31,7 +35,10 @@ def real(
     valid = lambda: _range_text(low, high, low_open, high_open)  # formatted only for an error
     if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
         raise InputError(f"{field} = {_describe(value)} is not a real number; valid range: {valid()}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond float64
+        raise InputError(f"{field} = {value!r} is out of range; valid range: {valid()}") from None
     if math.isnan(x) or (math.isinf(x) and not allow_inf):
         raise InputError(f"{field} = {x} is not finite; valid range: {valid()}")
     below = low is not None and (x <= low if low_open else x < low)
@@ -54,13 +61,20 @@ def integer(field: str, value: object, low: int | None = None, high: int | None 
 
 def real_array(field: str, values: object, **bounds) -> np.ndarray:
     """Vector form of :func:`real`: every element checked, the first offender named."""
-    shape = np.shape(values)
-    flat = np.asarray(values, dtype=object).ravel()
+    numeric = isinstance(values, np.ndarray) and values.dtype.kind in "fiu"
+    try:
+        shape = np.shape(values)
+        flat = values.ravel() if numeric else np.asarray(values, dtype=object).ravel()
+    except (ValueError, RecursionError):  # ragged or absurdly nested
+        raise InputError(f"{field} is not a number or a flat sequence of numbers") from None
     if flat.size == 0:
         raise InputError(f"{field} is empty; give at least one value")
     try:
+        # elements must be real numbers themselves: numpy would also convert "0.1", True or 1+0j
+        typed = numeric or all(isinstance(v, (Real, np.floating, np.integer)) and not isinstance(v, (bool, np.bool_))
+                               for v in flat)
         out = np.asarray(values, dtype=np.float64).ravel()
-        ok = _all_within(out, **bounds) and not any(isinstance(v, bool) for v in flat[:1])
+        ok = typed and _all_within(out, **bounds)
     except (TypeError, ValueError):
         ok = False
     if not ok:  # slow path only to name the first offending element

@@ -147,3 +147,26 @@ def test_show_default_prints_a_loadable_scene(tmp_path, capsys):
     path = Path(tmp_path / "copy.toml")
     path.write_text(capsys.readouterr().out)
     assert load_scene(path).name == default_scene().name
+
+
+@pytest.mark.parametrize("change, message", [
+    (("v_over_v_stick = [0.5", "velocity = [[1.0, 2.0]]\n# [0.5"), r"impact\.velocity.*nested list"),
+    (("radius = 5e-6   # [m]", "radius = 1e-300"), r"m_eff under- or overflows"),
+    (("radius = 5e-6   # [m]", "radius = 1e300"), r"pair: .* valid range"),
+    (("E = 7.2e10", "E = 1e-300"), r"pair: .* valid range"),
+    (('name = "two 10 um silica spheres"', "name = 123"), r"name: must be a string"),
+    (("nu = 0.17", "nu = 0.5000001"), r"nu = 0\.5000001 is out of range"),
+    (("v_over_v_stick = [0.5", 'velocity = ["0.1"]\n# [0.5'), r"impact\.velocity = '0\.1' is not a real number"),
+])
+def test_bad_scene_values_are_scene_errors(change, message):
+    with pytest.raises(SceneError, match=message):
+        parse_scene(BASE.replace(*change))
+
+
+def test_binary_and_absurdly_nested_scene_files_are_scene_errors(tmp_path):
+    binary = tmp_path / "scene.toml"
+    binary.write_bytes(b"\x89PNG\r\n\x1a\n\x00\xff")
+    with pytest.raises(SceneError, match="not a text file in UTF-8"):
+        load_scene(binary)
+    with pytest.raises(SceneError, match="nested too deeply"):
+        parse_scene("a = " + "[" * 5000 + "]" * 5000)
