@@ -247,13 +247,14 @@ def restitution(pair: Pair, v_impact, separation: str = "alpha_s"):
 
 def restitution_at(v, v_stick):
     """e_n = [1 − (v_s/v)²]^½ (8.122) at speeds ``v`` for sticking velocities ``v_stick``
-    (broadcast together), written as sqrt(v − v_s)·sqrt(v + v_s)/v: v − v_s is exact near v_s
-    (so full accuracy there) and nothing is squared (so no overflow for any finite v); 0 where
-    v ≤ v_s."""
+    (broadcast together), written as sqrt((v − v_s)/v)·sqrt((v + v_s)/v): v − v_s is exact near
+    v_s (full accuracy there), nothing is squared (no overflow for any finite v), and v_s = 0 gives
+    exactly 1; 0 where v ≤ v_s."""
     above = v > v_stick
-    gap = np.where(above, v - v_stick, 0.0)
-    # (mathematically below 1; the three roundings can reach 1 + 2e-16 for v ≫ v_s)
-    return np.where(above, np.minimum(np.sqrt(gap) * np.sqrt(v + v_stick) / np.where(above, v, 1.0), 1.0), 0.0)
+    speed = np.where(above, v, 1.0)
+    # (mathematically below 1; the roundings can reach 1 + 2e-16 for v ≫ v_s)
+    e_n = np.sqrt(np.where(above, v - v_stick, 0.0) / speed) * np.sqrt((speed + v_stick) / speed)
+    return np.where(above, np.minimum(e_n, 1.0), 0.0)
 
 
 # --- quantities of impacts, vectorised: root finding and quadrature of the energy integral ---
