@@ -169,6 +169,13 @@ def run(inputs: np.ndarray, settings: Settings, *, progress: bool = False, timin
     if timing is not None and compiled.source != "memory":
         timing["compile"] = timing.get("compile", 0.0) + compiled.seconds
         timing.setdefault("programs", []).append(compiled.source)
+    if n == 1:  # one impact: one call, none of the chunk bookkeeping
+        start = time.perf_counter()
+        with float64():
+            out = [np.asarray(x) for x in compiled.call(inputs)]
+        if timing is not None:
+            timing["run"] = timing.get("run", 0.0) + time.perf_counter() - start
+        return out[0], (out[1] if settings.samples else None)
     if size > 1 and n > size:
         from .scaling import impact_scales
 

@@ -20,6 +20,7 @@ the inputs and builds the results.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -33,7 +34,7 @@ from .results import ImpactResult, IntegrationError, Trajectory
 from .scaling import Scales, impact_scales, normal
 
 #: The program's scale columns that must be normal floats (dynamics.scaling.representable).
-SCALES_CHECKED = ("A", "alpha0", "F0", "energy", "V", "T")
+_SCALE_COLUMNS = [program.COLUMNS.index(name) for name in ("A", "alpha0", "F0", "energy", "V", "T")]
 from .settings import DEFAULTS, Settings, check_field
 
 __all__ = ["simulate_impact", "simulate_impacts", "ImpactResult", "IntegrationError", "Trajectory", "bound_oscillation"]
@@ -111,14 +112,17 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
     settings = _settings(solver, rtol, atol, max_steps, samples if trajectory else 0, separation=separation,
                          hidden_turns=separation == "pull_off")  # see integrator.contact for hidden_turns
 
-    # the pairs' properties once per distinct pair (a sweep of one pair has one), then per impact
+    # the pairs' facts once per distinct pair (a sweep of one pair has one), then per impact
     distinct = {id(p): p for p in pair_list}
     if len(distinct) == 1:
         which = np.zeros(v.size, dtype=np.intp)
     else:
         slot = {key: i for i, key in enumerate(distinct)}
         which = np.array([slot[id(p)] for p in pair_list])
-    properties = np.array([(p.R_eff, p.E_eff, p.m_eff, p.gamma) for p in distinct.values()])[which]
+    facts = [_pair_facts(p, separation) for p in distinct.values()]
+    numbers = np.array([f[:-1] for f in facts])[which]  # R*, E*, m*, gamma, Ws, v_s, zeta
+    properties, Ws, v_stick, zeta = numbers[:, :4], numbers[:, 4], numbers[:, 5], numbers[:, 6]
+    regimes = [f[-1] for f in facts]
     inputs = np.empty((v.size, len(program.INPUTS)))
     inputs[:, :4], inputs[:, 4], inputs[:, 5] = properties, v, gap
     timing = {"compile": 0.0, "run": 0.0}
@@ -128,11 +132,8 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
     # speeds whose scales under- or overflow are refused: the program's own scales, checked here
     # (the same expressions as dynamics.scaling.representable, so no extra work for the common case)
     with np.errstate(over="ignore"):
-        ok = normal(v * v, values["kinetic_energy"], *(program.column(rows, name) for name in SCALES_CHECKED))
+        ok = normal(np.vstack([v * v, values["kinetic_energy"], rows[:, _SCALE_COLUMNS].T]))
     jkr.check_representable(v, properties, ok=ok)
-    constants = [jkr.jkr_constants(p) for p in distinct.values()]
-    Ws = np.array([c.work_of_separation(separation) for c in constants])[which]
-    v_stick = np.array([c.sticking_velocity(separation) for c in constants])[which]
     values.update(closed_form_beside(v, values, Ws, v_stick))
     failed = program.column(rows, "ok") == 0.0
     energy_error = np.abs(values["energy_drift"]) / np.maximum(values["kinetic_energy"], Ws)
@@ -144,15 +145,13 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
         _raise_for(unbalanced, v, pair_list, lambda i: f"the solver lost the energy balance: its integrated energy is off "
                    f"by {energy_error[i]:.2g} of the impact's energy max(KE, Ws) (valid: at most {ENERGY_ERROR_LIMIT:g}); "
                    f"tighten rtol/atol (now rtol = {rtol:g}, atol = {atol:g})")
-    zeta = np.array([regime.transition_parameter(p) for p in distinct.values()])
-    regimes = [regime.regime(p) for p in distinct.values()]
     if "DMT" in regimes:
         dmt = np.array(regimes)[which] == "DMT"
         i = int(np.flatnonzero(dmt)[0])
         warnings.warn(f"{np.sum(dmt)} of {len(pair_list)} pairs are in the DMT regime (first: index {i}, "
-                      f"zeta = {zeta[which][i]:.3g}), where the JKR model integrated here does not hold",
+                      f"zeta = {zeta[i]:.3g}), where the JKR model integrated here does not hold",
                       regime.DMTRegimeWarning, stacklevel=3)
-    values.update(v_impact=v, stuck=values["stuck"] != 0.0, steps=values["steps"].astype(np.int64), zeta=zeta[which],
+    values.update(v_impact=v, stuck=values["stuck"] != 0.0, steps=values["steps"].astype(np.int64), zeta=zeta,
                   regime=np.array(regimes)[which])
     if single:  # floats
         values = {name: value[0].item() for name, value in values.items()}
@@ -163,6 +162,14 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
         traced = [_trajectory(result if single else result[i], dense[i], scales[i], properties[i, 2], gap) for i in range(v.size)]
         result = replace(result, trajectory=traced[0] if single else tuple(traced))
     return result
+
+
+@functools.lru_cache(maxsize=4096)  # a pair is immutable; a sweep asks for the same facts at each call
+def _pair_facts(pair: Pair, separation: str) -> tuple:
+    """R*, E*, m*, gamma, Ws and v_s of the rule, the transition parameter zeta and the regime."""
+    c = jkr.jkr_constants(pair)
+    return (pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, c.work_of_separation(separation),
+            c.sticking_velocity(separation), regime.transition_parameter(pair), regime.regime(pair))
 
 
 def closed_form_beside(v: np.ndarray, integrated: dict[str, np.ndarray], Ws: np.ndarray,
@@ -220,7 +227,16 @@ def _broadcast_inputs(pairs, v_impact) -> tuple[list[Pair], np.ndarray]:
 
 
 def _settings(solver, rtol, atol, max_steps, samples: int, **given) -> Settings:
-    """Checked solver settings; ``samples`` (0 for no dense output) is checked by the caller."""
+    """Checked solver settings; ``samples`` (0 for no dense output) is checked by the caller.
+    Remembered for hashable arguments (a sweep of single calls checks them once)."""
+    try:
+        return _checked_settings(solver, rtol, atol, max_steps, samples, **given)
+    except TypeError:  # unhashable: check them anyway, which names the bad one
+        return _checked_settings.__wrapped__(solver, rtol, atol, max_steps, samples, **given)
+
+
+@functools.lru_cache(maxsize=256)
+def _checked_settings(solver, rtol, atol, max_steps, samples: int, **given) -> Settings:
     given.update((key, check_field(key, value)) for key, value in
                  (("solver", solver), ("rtol", rtol), ("atol", atol), ("max_steps", max_steps)))
     return Settings(samples=samples, **given)

@@ -37,17 +37,15 @@ def representable(R, E, m, gamma, v) -> np.ndarray:
     with np.errstate(all="ignore"):
         sc = impact_scales(R, E, m, gamma, v)
         v = np.asarray(v, dtype=np.float64)
-        return normal(v * v, 0.5 * np.asarray(m) * v * v, sc.A, sc.alpha0, sc.F0, sc.energy, sc.V, sc.T)
+        return normal(np.array(np.broadcast_arrays(v * v, 0.5 * np.asarray(m) * v * v, sc.A, sc.alpha0, sc.F0, sc.energy,
+                                                    sc.V, sc.T)))
 
 
-def normal(*values) -> np.ndarray:
-    """Where every one of ``values`` (broadcast together) lies within :data:`dynamics.bodies.NORMAL`."""
+def normal(values: np.ndarray) -> np.ndarray:
+    """Where every row of ``values`` (quantities × impacts) lies within :data:`dynamics.bodies.NORMAL`."""
     from .bodies import NORMAL
 
-    ok = True
-    for x in values:
-        ok = ok & (x >= NORMAL[0]) & (x <= NORMAL[1])
-    return np.asarray(ok)
+    return ((values >= NORMAL[0]) & (values <= NORMAL[1])).all(axis=0)
 
 
 def speed_range(R: float, E: float, m: float, gamma: float) -> tuple[float, float]:
