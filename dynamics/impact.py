@@ -121,7 +121,8 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
         which = np.array([slot[id(p)] for p in pair_list])
     facts = [_pair_facts(p, separation) for p in distinct.values()]
     numbers = np.array([f[:-1] for f in facts])[which]  # R*, E*, m*, gamma, Ws, v_s, zeta
-    properties, Ws, v_stick, zeta = numbers[:, :4], numbers[:, 4], numbers[:, 5], numbers[:, 6]
+    properties = numbers[:, :4]
+    Ws, v_stick, zeta = np.ascontiguousarray(numbers[:, 4:].T)  # fields of their own, not views
     regimes = [f[-1] for f in facts]
     inputs = np.empty((v.size, len(program.INPUTS)))
     inputs[:, :4], inputs[:, 4], inputs[:, 5] = properties, v, gap
