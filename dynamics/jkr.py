@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from functools import lru_cache
+from functools import lru_cache, wraps
 
 import numpy as np
 
@@ -36,24 +36,65 @@ def separation_rule(value: str) -> str:
 # --- the force law and the approach, dimensional -------------------------------------------
 
 
+def _curve(field: str, unit: str, low: float | None = 0.0, radial: bool = False):
+    """Checks for a closed-form curve ``f(pair, x, *rest)``: ``pair`` a Pair; ``x`` (named
+    ``field``) real numbers ≥ ``low`` (any if None); and a result that under- or overflows float64
+    refused with InputError, stating the range of x where it does not (found on the function
+    itself; at the centre r = 0 for a ``radial`` function f(pair, a, r, ...)). Inside, ``x`` is a
+    float array."""
+    def decorate(f):
+        @wraps(f)
+        def checked(pair, x, *rest):
+            if not isinstance(pair, Pair):
+                raise check.InputError(f"pair = {pair!r} is not a Pair")
+            x = check.real_array(field, x, **({} if low is None else {"low": low, "low_open": False}))
+            with np.errstate(all="ignore"):
+                out = f(pair, x, *rest)
+            bad = ~np.isfinite(out)
+            if np.any(bad):
+                i = int(np.flatnonzero(np.broadcast_to(bad, np.broadcast(x, out).shape))[0])
+                probe = (0.0, *rest[1:]) if radial else rest
+
+                def admits(y):
+                    try:
+                        return np.isfinite(f(pair, y, *probe))
+                    except check.InputError:
+                        return np.zeros(np.shape(y), dtype=bool)
+
+                with np.errstate(all="ignore"):
+                    lowest, highest = check.admitted_range(admits)
+                    if low is not None and low == 0.0 and bool(admits(np.array([0.0]))[0]):
+                        lowest = 0.0
+                name = f"{field}[{i}]" if np.size(x) > 1 else field
+                value = np.broadcast_to(x, np.broadcast(x, out).shape).ravel()[i]
+                span = f"at most {highest:.6g}" if low is None else f"[{lowest:.6g}, {highest:.6g}]"
+                raise check.InputError(f"{name} = {value:.6g} {unit} is out of range for this pair: {f.__name__} under- or "
+                                       f"overflows there; valid range: {span} {unit}")
+            return out
+        return checked
+    return decorate
+
+
+@_curve("a", "m")
 def force(pair: Pair, a):
     """Fn(a) = 4E*a³/(3R*) − 4·sqrt(pi·gamma·E*·a³) [N] (8.97)."""
-    a = np.asarray(a, dtype=np.float64)
     return 4.0 * pair.E_eff * a**3 / (3.0 * pair.R_eff) - 4.0 * np.sqrt(np.pi * pair.gamma * pair.E_eff * a**3)
 
 
+@_curve("a", "m")
 def approach(pair: Pair, a):
     """alpha(a) = a²/R* − 2·sqrt(pi·gamma·a/E*) [m] (8.102)."""
-    a = np.asarray(a, dtype=np.float64)
     return a**2 / pair.R_eff - 2.0 * np.sqrt(np.pi * pair.gamma * a / pair.E_eff)
 
 
+@_curve("alpha", "m", low=None)
 def hertz_force(pair: Pair, alpha):
     """Fn = (4/3)·E*·sqrt(R*)·alpha^(3/2) (8.94 with a² = R*·alpha), zero for alpha ≤ 0."""
-    alpha = np.maximum(np.asarray(alpha, dtype=np.float64), 0.0)
+    alpha = np.maximum(alpha, 0.0)
     return 4.0 / 3.0 * pair.E_eff * np.sqrt(pair.R_eff) * alpha**1.5
 
 
+@_curve("alpha", "m", low=None)
 def contact_radius(pair: Pair, alpha):
     """Contact radius a(alpha) on the stable branch a ≥ a_s, for alpha ≥ alpha_s [m].
 
@@ -61,7 +102,6 @@ def contact_radius(pair: Pair, alpha):
     to the right of the largest root: the quartic is convex there, so the iteration converges
     monotonically to the stable-branch root.
     """
-    alpha = np.asarray(alpha, dtype=np.float64)
     if pair.gamma == 0.0:
         return np.sqrt(np.maximum(alpha, 0.0) * pair.R_eff)
     c = jkr_constants(pair)
@@ -78,10 +118,10 @@ def contact_radius(pair: Pair, alpha):
     return A * s**2
 
 
+@_curve("Fn", "N", low=None)
 def contact_radius_from_force(pair: Pair, Fn):
     """Contact radius under load control, a³ = 3R*·F̂n/(4E*) (8.95) with the stable root of (8.96),
     F̂n = Fn + 2Fc + sqrt(4·Fc·Fn + 4Fc²); defined for Fn ≥ −Fc [m]."""
-    Fn = np.asarray(Fn, dtype=np.float64)
     Fc = pull_off_force(pair)
     if np.any(Fn < -Fc):
         raise check.InputError(f"Fn = {np.min(Fn):.6g} N is below -Fc = {-Fc:.6g} N: no equilibrium contact exists")
@@ -89,25 +129,27 @@ def contact_radius_from_force(pair: Pair, Fn):
     return np.cbrt(3.0 * pair.R_eff * F_hertz / (4.0 * pair.E_eff))
 
 
+@_curve("a", "m")
 def hertz_equivalent_force(pair: Pair, a):
     """F̂n = 4E*a³/(3R*): the Hertz force that gives contact radius a (8.95)."""
-    return 4.0 * pair.E_eff * np.asarray(a, dtype=np.float64) ** 3 / (3.0 * pair.R_eff)
+    return 4.0 * pair.E_eff * a**3 / (3.0 * pair.R_eff)
 
 
+@_curve("a", "m", radial=True)
 def pressure(pair: Pair, a, r):
     """Contact pressure p(r) at radius r < a for contact radius a [Pa] (8.98, Johnson 1976).
 
     p = 3F̂n/(2·pi·a²)·sqrt(1−(r/a)²) − (F̂n−Fn)/(2·pi·a²)/sqrt(1−(r/a)²): a Hertz term and the
     adhesive, singular term at the edge. It integrates over the contact to Fn(a)."""
-    a = np.asarray(a, dtype=np.float64)
-    rho2 = (np.asarray(r, dtype=np.float64) / a) ** 2
+    rho2 = (check.real_array("r", r, low=0.0, low_open=False) / a) ** 2
     if np.any(rho2 >= 1.0):
         raise check.InputError("r must lie inside the contact, 0 ≤ r < a")
-    F_hat = hertz_equivalent_force(pair, a)
+    F_hat = hertz_equivalent_force.__wrapped__(pair, a)  # (a checked once, by this function)
     root = np.sqrt(1.0 - rho2)
-    return (3.0 * F_hat * root - (F_hat - force(pair, a)) / root) / (2.0 * np.pi * a**2)
+    return (3.0 * F_hat * root - (F_hat - force.__wrapped__(pair, a)) / root) / (2.0 * np.pi * a**2)
 
 
+@_curve("a", "m", radial=True)
 def surface_displacement(pair: Pair, a, r, body: int):
     """Normal surface displacement of body 1 or 2 at radius r ≤ a inside a contact of radius a [m]:
     the Hertz term 3(1−nu²)F̂n(2a²−r²)/(8E·a³) (8.99) plus the uniform flat-punch term
@@ -115,23 +157,23 @@ def surface_displacement(pair: Pair, a, r, body: int):
     The two bodies' displacements and the gap r²/(2R*) add up to the approach alpha(a) at every
     r (8.101), which is (8.102)."""
     material = (pair.body1, pair.body2)[check.choice("body", body, (1, 2)) - 1].material
-    a = np.asarray(a, dtype=np.float64)
-    r = np.asarray(r, dtype=np.float64)
+    r = check.real_array("r", r, low=0.0, low_open=False)
     if np.any((r < 0) | (r > a)):
         raise check.InputError("r must lie inside the contact, 0 ≤ r ≤ a")
-    F_hat = hertz_equivalent_force(pair, a)
+    F_hat = hertz_equivalent_force.__wrapped__(pair, a)  # (a checked once, by this function)
     c = material.plane_strain_compliance
-    return c * (3.0 * F_hat * (2.0 * a**2 - r**2) / (8.0 * a**3) - (F_hat - force(pair, a)) / (2.0 * a))
+    return c * (3.0 * F_hat * (2.0 * a**2 - r**2) / (8.0 * a**3) - (F_hat - force.__wrapped__(pair, a)) / (2.0 * a))
 
 
+@_curve("a", "m")
 def potential_energy(pair: Pair, a):
     """U(a) = ∫ from alpha=0 to alpha(a) of Fn dalpha [J]: the energy stored on the branch,
     relative to the instant of contact formation (so that Ws = U(a_s) for the seed's rule)."""
     if pair.gamma == 0.0:
-        alpha = np.maximum(np.asarray(a, dtype=np.float64), 0.0) ** 2 / pair.R_eff
+        alpha = np.maximum(a, 0.0) ** 2 / pair.R_eff
         return 8.0 / 15.0 * pair.E_eff * np.sqrt(pair.R_eff) * alpha**2.5
     A = jkr_length(pair.R_eff, pair.E_eff, pair.gamma)
-    s = np.sqrt(np.asarray(a, dtype=np.float64) / A)
+    s = np.sqrt(a / A)
     return _jkr_energy(pair) * (branch.potential(s, 1.0) - branch.potential(branch.point("contact", 1.0), 1.0))
 
 

@@ -49,26 +49,11 @@ def normal(values: np.ndarray) -> np.ndarray:
 
 
 def speed_range(R: float, E: float, m: float, gamma: float) -> tuple[float, float]:
-    """The lowest and highest speed [m/s] that :func:`representable` admits for one pair (to 1e-12
-    relative: a grid of decades, then bisection in log v), for error messages."""
-    grid = np.logspace(-320.0, 308.0, 629)
-    ok = representable(R, E, m, gamma, grid)
-    if not ok.any():
-        return float("nan"), float("nan")
-    first, last = np.flatnonzero(ok)[[0, -1]]
+    """The lowest and highest speed [m/s] that :func:`representable` admits for one pair, for
+    error messages."""
+    from .validation import admitted_range
 
-    def edge(inside: float, outside: float) -> float:
-        for _ in range(60):
-            middle = float(np.sqrt(inside) * np.sqrt(outside))
-            if bool(representable(R, E, m, gamma, middle)):
-                inside = middle
-            else:
-                outside = middle
-        return inside
-
-    low = grid[first] if first == 0 else edge(grid[first], grid[first - 1])
-    high = grid[last] if last == grid.size - 1 else edge(grid[last], grid[last + 1])
-    return float(low), float(high)
+    return admitted_range(lambda v: representable(R, E, m, gamma, v))
 
 
 def jkr_length(R, E, gamma, xp=np):

@@ -93,6 +93,27 @@ def _all_within(x: np.ndarray, *, low=None, high=None, low_open=True, high_open=
     return bool(np.all(good))
 
 
+def admitted_range(admits, lowest: float = 1e-320, highest: float = 1e308) -> tuple[float, float]:
+    """The smallest and largest positive x with ``admits(x)`` true (an array predicate, true on
+    one interval), to 1e-12 relative: a grid of decades, then bisection in log x; NaNs if none. For
+    error messages that state the valid range of a derived limit."""
+    grid = np.logspace(np.log10(lowest), np.log10(highest), 629)
+    ok = np.asarray(admits(grid), dtype=bool)
+    if not ok.any():
+        return math.nan, math.nan
+    first, last = np.flatnonzero(ok)[[0, -1]]
+
+    def edge(inside: float, outside: float) -> float:
+        for _ in range(60):
+            middle = math.sqrt(inside) * math.sqrt(outside)
+            inside, outside = (middle, outside) if bool(admits(np.array([middle]))[0]) else (inside, middle)
+        return inside
+
+    low = grid[first] if first == 0 else edge(grid[first], grid[first - 1])
+    high = grid[last] if last == grid.size - 1 else edge(grid[last], grid[last + 1])
+    return float(low), float(high)
+
+
 def choice(field: str, value: object, options: tuple[str, ...]) -> str:
     """Return ``value`` if it is one of ``options``, else raise :class:`InputError`."""
     if value not in options:

@@ -105,3 +105,28 @@ def test_extreme_pairs_simulate_to_finite_numbers_or_refuse(radius, E, rho, gamm
         fields = {k: val for k, val in r.as_dict().items() if isinstance(val, float)
                   and k not in ("contact_time", "t_separation")}
         assert all(math.isfinite(x) for x in fields.values()), fields
+
+
+CURVES = [
+    ("force", lambda x: jkr.force(PAIR, x)),
+    ("approach", lambda x: jkr.approach(PAIR, x)),
+    ("hertz_force", lambda x: jkr.hertz_force(PAIR, x)),
+    ("hertz_equivalent_force", lambda x: jkr.hertz_equivalent_force(PAIR, x)),
+    ("contact_radius", lambda x: jkr.contact_radius(PAIR, x)),
+    ("contact_radius_from_force", lambda x: jkr.contact_radius_from_force(PAIR, x)),
+    ("potential_energy", lambda x: jkr.potential_energy(PAIR, x)),
+    ("pressure", lambda x: jkr.pressure(PAIR, x, 0.5 * x if isinstance(x, float) else 0.0)),
+    ("surface_displacement", lambda x: jkr.surface_displacement(PAIR, x, 0.0, 1)),
+    ("simulate_impacts", lambda x: dynamics.simulate_impacts(PAIR, [x, 0.1], solver="Tsit5", rtol=1e-8, atol=1e-8).e_n),
+]
+
+
+@given(x=VALUE)
+def test_the_other_public_functions_return_finite_numbers_or_refuse(x):
+    for name, call in CURVES:
+        out = refused_or_finite(lambda: call(x))
+        if out is not None:
+            assert finite(out), (name, x, out)
+    for call in (jkr.sticking_velocity, jkr.work_of_separation):
+        out = refused_or_finite(lambda: call(PAIR, x))
+        assert out is None  # only a rule name is valid here
