@@ -29,12 +29,14 @@ import numpy as np
 
 from . import branch, executor, jkr, program, regime
 from . import validation as check
-from .bodies import Pair
+from .bodies import NORMAL, Pair
 from .results import ImpactResult, IntegrationError, Trajectory
 from .scaling import Scales, impact_scales, normal
 
-#: The program's scale columns that must be normal floats (dynamics.scaling.representable).
-_SCALE_COLUMNS = [program.COLUMNS.index(name) for name in ("A", "alpha0", "F0", "energy", "V", "T")]
+#: The program's columns that must be normal floats (dynamics.scaling.representable), and the
+#: speeds whose square is one.
+_SCALE_COLUMNS = [program.COLUMNS.index(name) for name in ("kinetic_energy", "A", "alpha0", "F0", "energy", "V", "T")]
+_V_NORMAL = (NORMAL[0] ** 0.5, NORMAL[1] ** 0.5)
 from .settings import DEFAULTS, Settings, check_field
 
 __all__ = ["simulate_impact", "simulate_impacts", "ImpactResult", "IntegrationError", "Trajectory", "bound_oscillation"]
@@ -132,9 +134,11 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
     values = dict(zip(program.RESULTS, np.ascontiguousarray(rows[:, :len(program.RESULTS)].T)))
     # speeds whose scales under- or overflow are refused: the program's own scales, checked here
     # (the same expressions as dynamics.scaling.representable, so no extra work for the common case)
-    with np.errstate(over="ignore"):
-        ok = normal(np.vstack([v * v, values["kinetic_energy"], rows[:, _SCALE_COLUMNS].T]))
-    jkr.check_representable(v, properties, ok=ok)
+    scales = rows[:, _SCALE_COLUMNS]
+    if not (scales.min() >= NORMAL[0] and scales.max() <= NORMAL[1] and v.min() >= _V_NORMAL[0] and v.max() <= _V_NORMAL[1]):
+        with np.errstate(over="ignore"):  # (the common case above: one test for the whole batch)
+            ok = normal(np.vstack([v * v, scales.T]))
+        jkr.check_representable(v, properties, ok=ok)
     values.update(closed_form_beside(v, values, Ws, v_stick))
     failed = program.column(rows, "ok") == 0.0
     energy_error = np.abs(values["energy_drift"]) / np.maximum(values["kinetic_energy"], Ws)
@@ -153,7 +157,7 @@ def _simulate(pair_list: list[Pair], v: np.ndarray, gap, separation, rtol, atol,
                       f"zeta = {zeta[i]:.3g}), where the JKR model integrated here does not hold",
                       regime.DMTRegimeWarning, stacklevel=3)
     values.update(v_impact=v, stuck=values["stuck"] != 0.0, steps=values["steps"].astype(np.int64), zeta=zeta,
-                  regime=np.array(regimes)[which])
+                  regime=np.array(regimes)[which] if len(regimes) > 1 else np.full(v.size, regimes[0]))
     if single:  # floats
         values = {name: value[0].item() for name, value in values.items()}
     result = ImpactResult(separation=separation, timing=timing, **values)
