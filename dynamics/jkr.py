@@ -324,11 +324,15 @@ def max_compression_s(kappa, v0):
 
 
 def _potential_drop_over_gap(s, b, kappa):
-    """(Ũ(b) − Ũ(s))/(b − s), evaluated without cancellation as a sum of divided differences."""
-    def dd(k):  # (b^k − s^k)/(b − s)
-        return sum(b**j * s ** (k - 1 - j) for j in range(k))
-
-    return 8.0 / 15.0 * dd(10) - 8.0 / 3.0 * kappa * dd(7) + 2.0 * kappa**2 * dd(4)
+    """(Ũ(b) − Ũ(s))/(b − s), evaluated without cancellation as a sum of the divided differences
+    d_k = (b^k − s^k)/(b − s) = Σ_j b^j·s^(k−1−j). Horner's rule gives them in one pass:
+    d_1 = 1, d_(k+1) = d_k·s + b^k, so d_4, d_7 and d_10 are its 3rd, 6th and 9th steps."""
+    d, b_power, at = 1.0, 1.0, {}
+    for k in range(1, 10):
+        b_power = b_power * b
+        d = d * s + b_power
+        at[k + 1] = d
+    return 8.0 / 15.0 * at[10] - 8.0 / 3.0 * kappa * at[7] + 2.0 * kappa**2 * at[4]
 
 
 def _tanh_sinh(step: float = 1.0 / 32.0, reach: float = 3.3) -> tuple[np.ndarray, np.ndarray]:
@@ -385,7 +389,7 @@ def contact_time(pair: Pair, v_impact, separation: str = "alpha_s"):
     return float(out[0]) if scalar else out
 
 
-_BLOCK = 4096
+_BLOCK = 128
 
 
 def hertz_contact_time(pair: Pair, v_impact: float) -> float:

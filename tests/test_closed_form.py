@@ -155,3 +155,13 @@ def test_vectorised_closed_forms_match_the_scipy_oracles(rule, gamma):
     assert jkr.contact_time(pair, v[3], rule) == pytest.approx(t[3], rel=1e-14)  # a scalar: a float
     if gamma > 0:
         assert np.isinf(jkr.contact_time(pair, np.array([0.5 * vs, 0.99 * vs]), rule)).all()
+
+
+def test_the_divided_difference_of_the_potential_is_the_plain_one_away_from_the_diagonal():
+    """jkr._potential_drop_over_gap (which the contact-time quadrature and its scipy oracle share)
+    against (Ũ(b) − Ũ(s))/(b − s) evaluated directly where that has no cancellation."""
+    rng = np.random.default_rng(7)
+    s, b, k = rng.uniform(0.1, 3.0, 200), rng.uniform(0.1, 3.0, 200), rng.uniform(0.0, 1.0, 200)
+    far = np.abs(b - s) > 0.3
+    direct = (branch.potential(b, k) - branch.potential(s, k)) / (b - s)
+    assert np.allclose(jkr._potential_drop_over_gap(s, b, k)[far], direct[far], rtol=1e-11, atol=0)
