@@ -3,9 +3,12 @@
 import json
 import math
 
+import pytest
+
 from dynamics.benchmark import run_benchmark
 
 
+@pytest.mark.slow
 def test_quick_benchmark_writes_tables_and_a_figure(tmp_path):
     report = run_benchmark(tmp_path, quick=True)
     for name in ("benchmark.md", "benchmark.json", "benchmark.png"):

@@ -33,6 +33,7 @@ CLI = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv", [["--help"], ["--version"], ["show-default"], ["run", "--help"], ["run", "bad.toml"],
                                   ["run", "outcomes.toml", "--out", "o"]])
 def test_the_cli_imports_no_jax_where_it_needs_none(tmp_path, argv):

@@ -214,6 +214,7 @@ def test_pull_off_separation_and_turn_inside_one_step_is_a_separation():
     assert float(out.v_end[0]) == pytest.approx(-np.sqrt(2 * surplus), rel=1e-3)
 
 
+@pytest.mark.slow
 def test_state_layout_and_the_alpha_s_shortcut_change_no_number(silica_pair):
     """Two speed-only choices. One impact (width one) is solved without vmap, in the packed (3,)
     state: bit-identical to the same impact under vmap (integrator.contact_batch). And skipping

@@ -23,6 +23,9 @@ if lmp.available():
     pytest.skip(f"LAMMPS cannot run here: {lmp.available()}", allow_module_level=True)
 
 
+pytestmark = pytest.mark.slow  # a LAMMPS run per test
+
+
 def test_pulloff_distance_is_the_pull_off_rule():
     pair = default_pair()
     A = math.cbrt(math.pi * pair.gamma * pair.R_eff**2 / pair.E_eff)  # JKR scale, kappa = 1

@@ -77,6 +77,7 @@ def test_hertz_gives_full_restitution_and_the_hertz_contact_time(R, E, v):
     assert r.contact_time[0] == pytest.approx(jkr.hertz_contact_time(pair, v), rel=1e-9)
 
 
+@pytest.mark.slow
 def test_a_stuck_pair_keeps_its_energy_over_ten_thousand_periods():
     from dynamics.impact import bound_oscillation
 

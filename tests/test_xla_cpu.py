@@ -62,6 +62,7 @@ def test_nothing_changes_once_the_backend_has_started():
     assert xla_cpu.small_loop_limit(environ) == xla_cpu.XLA_DEFAULT
 
 
+@pytest.mark.slow
 def test_the_first_simulation_sets_it_before_the_backend_starts():
     """In a fresh process: JAX's first use by dynamics (dynamics.executor.jax_module) sets the
     limit, and XLA compiles the solver's loops as single functions (calls tagged
@@ -82,6 +83,7 @@ def test_the_first_simulation_sets_it_before_the_backend_starts():
     assert loops > 0 and hoisted == loops  # every while loop, Dopri8's stage loops included
 
 
+@pytest.mark.slow
 def test_compiled_calls_run_inline_unless_the_backend_started_or_the_user_turns_it_back():
     """In a fresh process JAX's first use by dynamics turns its asynchronous CPU dispatch off (see
     dynamics.xla_cpu); a user can turn it back on before the first computation; once the backend
