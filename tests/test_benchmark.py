@@ -1,5 +1,6 @@
 """The benchmark runs end to end (quick mode) and writes its table, data and figure."""
 
+import importlib.util
 import json
 import math
 
@@ -22,4 +23,8 @@ def test_quick_benchmark_writes_tables_and_a_figure(tmp_path):
     tight = [r for r in report["rows"] if r["method"] == "diffrax Dopri8" and r["setting"] == "rtol=1e-12"]
     assert all(r["max_de_n"] < 1e-10 for r in tight)
     assert json.loads((tmp_path / "benchmark.json").read_text())["targets"]
-    assert "LAMMPS" in " ".join(report["notes"]) or any("LAMMPS" in r["method"] for r in report["rows"])
+    lammps_rows = any("LAMMPS" in r["method"] for r in report["rows"])
+    if importlib.util.find_spec("lammps") is not None:  # installed with [test] on Linux x86_64
+        assert lammps_rows
+    else:  # elsewhere the report says why the rows are missing
+        assert not lammps_rows and any("LAMMPS" in note for note in report["notes"])

@@ -261,7 +261,7 @@ def test_calls_in_the_wrong_state_and_a_wrong_guid_are_errors(unzipped):
     fmu.freeInstance()
     md = read_model_description(unzipped)
     wrong = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier)
-    with pytest.raises(Exception, match="instantiate"):
+    with pytest.raises(Exception, match="^Failed to instantiate model$"):  # fmpy raises a plain Exception
         wrong.instantiate(callbacks=log.callbacks)
     assert "GUID" in log.text()
 
@@ -382,7 +382,7 @@ def test_fmi3_event_mode_and_early_return_stop_at_contact_and_separation(fmu3_pa
 
 def test_fmi3_refuses_bad_input_with_a_logged_reason(fmu3_path):
     messages = []
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException, match="fmi3SetFloat64 failed with status 3"):  # refused when set
         simulate_fmu(fmu3_path, start_values={"nu1": 0.9}, logger=lambda *args: messages.append(args))
     assert any(b"nu1 = 0.9 is not valid" in message for *_, message in messages)
 

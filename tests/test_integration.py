@@ -66,8 +66,9 @@ def test_sticking_just_below_and_rebound_just_above_v_stick(silica_pair, rule):
     assert r.e_n[3] == pytest.approx(np.sqrt(2e-9), rel=1e-2)
     assert np.all(r.e_n[:2] == 0) and np.all(r.v_rebound[:2] == 0)
     assert np.all(np.isinf(r.contact_time[:2]))
-    # a stuck pair turns in tension above the separation point, having kept its energy
-    assert np.all(r.alpha_end[:2] > jkr.jkr_constants(silica_pair).alpha_s) if rule == "alpha_s" else True
+    # a stuck pair turns in tension above the separation point of its rule, having kept its energy
+    c = jkr.jkr_constants(silica_pair)
+    assert np.all(r.alpha_end[:2] > (c.alpha_s if rule == "alpha_s" else c.alpha_c))
     assert np.all(np.abs(r.energy_drift) <= 1e-10 * r.kinetic_energy)
 
 
