@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 DEFAULT_OUT = "jkr-impact-output"
+DEFAULT_HAMAKER = "SiO2:silica:vacuum"
 
 
 def _common_options(top_level: bool) -> argparse.ArgumentParser:
@@ -51,9 +52,9 @@ def _parser() -> argparse.ArgumentParser:
     fig = sub.add_parser("figures", help="draw the closed-form figures of a scene's pair (no time integration)",
                          parents=common)
     fig.add_argument("scene", nargs="?", help="scene file (default: the built-in scene)")
-    fig.add_argument("--hamaker", default="SiO2:silica:vacuum",
+    fig.add_argument("--hamaker", default=None,
                      help="Hamaker constant of Table 8.2 (Bergström 1997) as MATERIAL:AGAINST:MEDIUM, for the "
-                          "interaction-energy figure (default: SiO2:silica:vacuum)")
+                          f"interaction-energy figure (default: {DEFAULT_HAMAKER}, said on stderr)")
     bench = sub.add_parser("bench", help="work-precision benchmark (run time against error), tables and a figure",
                            parents=common)
     bench.add_argument("--quick", action="store_true", help="fewer solvers, tolerances and impacts (about a minute)")
@@ -103,7 +104,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "figures":
             from . import hamaker
 
-            A = hamaker.hamaker(*args.hamaker.split(":"))
+            if args.hamaker is None:
+                print(f"jkr-impact: the interaction-energy figure uses the Hamaker constant of {DEFAULT_HAMAKER} "
+                      "(Table 8.2, Bergström 1997); choose another with --hamaker MATERIAL:AGAINST:MEDIUM", file=sys.stderr)
+            A = hamaker.hamaker(*(args.hamaker or DEFAULT_HAMAKER).split(":"))
     except (SceneError, InputError, TypeError) as exc:
         print(f"jkr-impact: error: {exc}", file=sys.stderr)
         return 2

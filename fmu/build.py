@@ -193,12 +193,16 @@ def compile_library(build: Path, fmi_version: int, cc: str | None = None) -> Pat
     """Compile the shared library into ``build`` (which holds the generated headers); raise
     BuildError with the compiler's output."""
     compiler = cc or os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    install = "install one (Debian or Ubuntu: apt-get install gcc; macOS: xcode-select --install) or set CC to its path"
     if not compiler:
-        raise BuildError("no C compiler found (set CC or install cc/gcc)")
+        raise BuildError(f"no C compiler found: {install}")
     library = build / f"{MODEL_IDENTIFIER}{'.dylib' if platform.system() == 'Darwin' else '.so'}"
     command = [compiler, *CFLAGS, "-shared", f"-I{fmi_headers()}", f"-I{build}", f"-I{source_dir()}",
                *(str(source_dir() / s) for s in sources(fmi_version)), "-o", str(library), "-lm"]
-    done = subprocess.run(command, capture_output=True, text=True)
+    try:
+        done = subprocess.run(command, capture_output=True, text=True)
+    except FileNotFoundError:
+        raise BuildError(f"the C compiler {compiler!r} was not found: {install}") from None
     if done.returncode != 0:
         raise BuildError(f"compiling the FMU failed:\n{' '.join(command)}\n{done.stderr}")
     return library

@@ -395,3 +395,12 @@ def test_hertz_pair_pressed_by_f_ext_bounces_elastically_with_time_running_forwa
     assert np.all(np.diff(r["time"]) > 0) and r["n_contacts"][-1] >= 5
     assert r["e_n"][-1] == pytest.approx(1.0, abs=1e-9)
     assert np.all(r["alpha"][~r["in_contact"]] <= 1e-15)  # out of contact means apart
+
+
+def test_a_missing_compiler_is_a_build_error_that_says_what_to_install(tmp_path, monkeypatch):
+    from fmu import BuildError, build_fmu
+
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    with pytest.raises(BuildError, match="was not found: install one"):
+        build_fmu(tmp_path / "x.fmu")
+    assert not (tmp_path / "x.fmu").exists()
