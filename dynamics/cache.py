@@ -21,7 +21,10 @@ A cached entry can never give a wrong number or a crash:
 * files are written to a temporary name and renamed into place, so a reader sees a whole entry
   or none, and concurrent writers of one key leave one whole entry;
 * a directory that cannot be created or written gives one :class:`CacheWarning` and the process
-  goes on without storing (entries that can be read are still read).
+  goes on without storing (entries that can be read are still read);
+* a directory or entry that is not the user's own, or that others may write to, is not used at all
+  (one CacheWarning): loading an entry unpickles it, so it must come from nobody but the user.
+  The folder is created private (mode 700).
 
 The closed form that results are checked against is computed outside the cached program
 (:mod:`dynamics.program`), so a faulty program cannot pass its own check.
@@ -101,9 +104,11 @@ def load(entry_key: str, describe: dict, check: Callable[[bytes, dict], object])
     whose header matched into the program, or raises if it does not do what the header says; any
     failure discards the entry."""
     folder = directory()
-    if folder is None:
+    if folder is None or not _trusted(folder):
         return None
     path = folder / f"{entry_key}.jkrprog"
+    if path.exists() and not _trusted(path):
+        return None
     try:
         blob = path.read_bytes()
     except (FileNotFoundError, NotADirectoryError):  # no entry (or no folder) yet
@@ -129,13 +134,13 @@ def store(entry_key: str, describe: dict, payload: bytes, extra: dict) -> bool:
     """Write an entry atomically (a temporary file renamed into place); False, with one
     CacheWarning a process, if the cache cannot be written."""
     folder = directory()
-    if folder is None:
+    if folder is None or (folder.exists() and not _trusted(folder)):
         return False
     header = dict(key=entry_key, describe=describe, payload_sha256=hashlib.sha256(payload).hexdigest(),
                   payload_bytes=len(payload), **extra)
     head = json.dumps(header, sort_keys=True).encode()
     try:
-        folder.mkdir(parents=True, exist_ok=True)
+        folder.mkdir(parents=True, exist_ok=True, mode=0o700)
         with tempfile.NamedTemporaryFile(dir=folder, prefix=f".{entry_key}.", suffix=".tmp", delete=False) as f:
             f.write(MAGIC + len(head).to_bytes(8, "little") + head + payload)
         os.replace(f.name, folder / f"{entry_key}.jkrprog")
@@ -150,6 +155,23 @@ def store(entry_key: str, describe: dict, payload: bytes, extra: dict) -> bool:
         return False
     stats["stored"] += 1
     return True
+
+
+def _trusted(path: Path) -> bool:
+    """Whether ``path`` is this user's and nobody else may write it: loading an entry unpickles
+    what the file holds (jax.experimental.serialize_executable), so a cache folder that others can
+    write to is not read from (one CacheWarning), whatever its entries' hashes say."""
+    if not hasattr(os, "getuid"):  # no POSIX ownership to check
+        return True
+    try:
+        st = path.stat()
+    except OSError:
+        return False
+    if st.st_uid == os.getuid() and not st.st_mode & 0o022:
+        return True
+    _warn_once("trust", f"the program cache at {path} is not yours alone (owner uid {st.st_uid}, mode "
+               f"{st.st_mode & 0o777:o}); it is not used (set {ENV}=DIR to a folder of your own)")
+    return False
 
 
 def _unpack(blob: bytes) -> tuple[dict, bytes]:

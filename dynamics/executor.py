@@ -25,7 +25,9 @@ from __future__ import annotations
 import concurrent.futures
 import functools
 import os
+import threading
 import time
+import warnings
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -83,12 +85,17 @@ def program(width: int, settings: Settings, notify: Callable[[str], None] | None
     found = _loaded.get((width, settings))
     if found is not None:
         return found
-    obtained = _obtain(width, settings, notify)
-    _loaded[(width, settings)] = obtained._replace(seconds=0.0, source="memory")
+    with _building:  # one thread builds a program; others that need it wait and take it from memory
+        found = _loaded.get((width, settings))
+        if found is not None:
+            return found
+        obtained = _obtain(width, settings, notify)
+        _loaded[(width, settings)] = obtained._replace(seconds=0.0, source="memory")
     return obtained
 
 
 _loaded: dict[tuple[int, Settings], Program] = {}
+_building = threading.Lock()
 
 
 def clear_memory() -> None:
@@ -100,8 +107,10 @@ def _obtain(width: int, settings: Settings, notify) -> Program:
     from . import program as impact_program
 
     jax = jax_module()
+    device = jax.devices()[0]  # the backend a program is compiled for, and its version (CUDA, plugins)
     describe = dict(width=width, settings=settings._asdict(), inputs=[width, len(impact_program.INPUTS)],
-                    columns=list(impact_program.COLUMNS))
+                    columns=list(impact_program.COLUMNS), backend=[device.platform, device.device_kind,
+                                                                   device.client.platform_version])
     entry = cache.key("impact", describe)
     start = time.perf_counter()
     with float64():
@@ -117,7 +126,11 @@ def _obtain(width: int, settings: Settings, notify) -> Program:
         cache.stats["compiled"] += 1
         seconds = time.perf_counter() - start
         if cache.directory() is not None:
-            _store(compiled, entry, describe, width, settings)
+            try:
+                _store(compiled, entry, describe, width, settings)
+            except Exception as exc:  # the program is good; only keeping it failed
+                warnings.warn(f"could not store the compiled program in the cache ({exc}); going on without",
+                              cache.CacheWarning, stacklevel=2)
     return Program(compiled, width, seconds, "compiled")
 
 
@@ -172,7 +185,7 @@ def run(inputs: np.ndarray, settings: Settings, *, progress: bool = False, timin
     if n == 1:  # one impact: one call, none of the chunk bookkeeping
         start = time.perf_counter()
         with float64():
-            out = [np.asarray(x) for x in compiled.call(inputs)]
+            out = [np.array(x) for x in compiled.call(inputs)]  # copies: writable, not views of XLA's buffers
         if timing is not None:
             timing["run"] = timing.get("run", 0.0) + time.perf_counter() - start
         return out[0], (out[1] if settings.samples else None)

@@ -19,7 +19,7 @@ def constants_table(pair: Pair, c: JKRConstants, separation: str) -> str:
         ("a0, a_c, a_s", f"{c.a0:.6g} m, {c.a_c:.6g} m, {c.a_s:.6g} m"),
         ("alpha_c, alpha_s", f"{c.alpha_c:.6g} m, {c.alpha_s:.6g} m"),
         (f"Ws, v_s ({separation})", f"{c.work_of_separation(separation):.6g} J, {c.sticking_velocity(separation):.6g} m/s"),
-        ("DMT/JKR transition (8.112)", f"zeta = {regime.transition_parameter(pair):.4g} (Tabor mu = {regime.tabor_parameter(pair):.4g},"
+        ("DMT/JKR transition (Muller et al. 1980; Tabor 1977)", f"zeta = {regime.transition_parameter(pair):.4g} (Tabor mu = {regime.tabor_parameter(pair):.4g},"
          f" s0 = {pair.s0:.3g} m): {regime.regime(pair)} regime"),
     ]
     width = max(len(k) for k, _ in rows)
@@ -31,7 +31,7 @@ def regime_warning(pair: Pair) -> str | None:
     if regime.regime(pair) != "DMT":
         return None
     return (f"WARNING: this pair is in the DMT regime (Tabor mu = {regime.tabor_parameter(pair):.3g} < {regime.DMT_BELOW}): "
-            f"the JKR model does not hold; the DMT pull-off force would be {regime.dmt_pull_off_force(pair):.4g} N (8.111)")
+            f"the JKR model does not hold; the DMT pull-off force would be {regime.dmt_pull_off_force(pair):.4g} N (Derjaguin, Muller & Toporov 1975)")
 
 
 def verification_table(r, v_stick: float, contact_time_quadrature: np.ndarray) -> str:

@@ -53,7 +53,8 @@ class SceneRun:
         if warning:
             parts.append(warning)
         if self.result is not None and s.wants("verification"):
-            parts += ["", "Verification: time integration against the closed form (8.119, 8.122) and quadrature",
+            parts += ["", "Verification: time integration against the closed form (Thornton & Ning 1998: "
+                      "v_s from the work of separation, e_n = [1 - (v_s/v)^2]^1/2) and the contact time by quadrature",
                       report.verification_table(self.result, self.v_stick, self.contact_time_quadrature),
                       report.summary_line(self.result)]
         elif s.wants("outcomes"):
@@ -93,11 +94,10 @@ def run_scene(scene: Scene, out_dir: str | Path | None = None, *, progress: bool
             _write_files(run, folder, painter)
             folder.commit()
     finally:
+        if painter is not None:  # stopped first: it may still be writing into the staging folder
+            _stop(painter)
         if folder is not None:
             folder.discard()
-        if painter is not None and painter.poll() is None:  # an error before the figures: no job for it
-            painter.kill()
-            painter.wait()
     return run
 
 
@@ -161,15 +161,29 @@ def _draw(painter, args: tuple) -> None:
 
     if painter is not None:
         try:
-            answer = pickle.loads(painter.stdout.read())
-            painter.wait()
-        except Exception:  # the process died or answered nonsense: draw here instead
+            answer = pickle.loads(painter.communicate(timeout=PAINTER_TIMEOUT)[0])
+        except Exception:  # the process died, hung or answered nonsense: draw here instead
+            _stop(painter)
             answer = None
         if isinstance(answer, Exception):
             raise answer
         if answer is not None:
             return
     figures.scene_figures(*args)
+
+
+def _stop(painter) -> None:
+    """End the painter if it still runs, and close its pipes (it is reaped either way)."""
+    if painter.poll() is None:
+        painter.kill()
+    if painter.stdin is not None and not painter.stdin.closed:
+        painter.stdin.close()
+    painter.stdin = None
+    painter.communicate()
+
+
+#: Seconds the figures may take in the painter before they are drawn here instead.
+PAINTER_TIMEOUT = 300
 
 
 def _write_files(run: SceneRun, folder: OutputFolder, painter) -> None:
@@ -187,7 +201,10 @@ def _write_files(run: SceneRun, folder: OutputFolder, painter) -> None:
             painter.stdin.write(pickle.dumps(job))
             painter.stdin.close()
         except OSError:  # it died: draw here
+            _stop(painter)
             painter = None
+        else:
+            painter.stdin = None  # closed: communicate() must not flush it
     (staging / "results.json").write_text(json.dumps(run.as_json(), indent=1))
     if scene.wants("verification"):
         (staging / "verification.txt").write_text(run.text() + "\n")

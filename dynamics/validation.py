@@ -75,7 +75,7 @@ def real_array(field: str, values: object, **bounds) -> np.ndarray:
                                for v in flat)
         out = np.asarray(values, dtype=np.float64).ravel()
         ok = typed and _all_within(out, **bounds)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # (an int or Fraction beyond float64: OverflowError)
         ok = False
     if not ok:  # slow path only to name the first offending element
         out = np.array([real(f"{field}[{i}]" if flat.size > 1 else field, v, **bounds)

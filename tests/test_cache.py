@@ -189,6 +189,34 @@ def test_the_key_covers_settings_sources_and_libraries(monkeypatch):
     monkeypatch.undo()
     monkeypatch.setattr(cache, "_library_versions", lambda: {"jax": "0.0"})
     assert cache.key("impact", {"width": 1}) != base
+    monkeypatch.undo()
+    monkeypatch.setattr(cache, "_cpu_identity", lambda: "another CPU")
+    assert cache.key("impact", {"width": 1}) != base
+    monkeypatch.undo()
+    monkeypatch.setenv("XLA_FLAGS", os.environ.get("XLA_FLAGS", "") + " --xla_cpu_enable_fast_math=false")
+    assert cache.key("impact", {"width": 1}) != base
+
+
+def test_a_folder_others_may_write_is_not_used(silica_pair, store):
+    """Loading an entry unpickles it: a cache folder writable by others is neither read nor written."""
+    run(silica_pair)
+    store.chmod(0o777)
+    fresh_process_memory()
+    loaded = cache.stats["loaded"]
+    with pytest.warns(cache.CacheWarning, match="not yours alone"):
+        again = run(silica_pair)
+    assert again.timing["programs"] == ["compiled"] and cache.stats["loaded"] == loaded
+    store.chmod(0o700)
+
+
+def test_threads_that_need_one_program_compile_it_once(silica_pair, store):
+    import concurrent.futures
+
+    compiled = cache.stats["compiled"]
+    with concurrent.futures.ThreadPoolExecutor(3) as pool:
+        results = list(pool.map(lambda _: run(silica_pair), range(3)))
+    assert cache.stats["compiled"] == compiled + 1
+    assert all(same(r, results[0]) for r in results)
 
 
 @pytest.mark.slow

@@ -15,7 +15,7 @@ from dynamics import InputError, Material, Pair, Sphere, Wall, jkr
 
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True)
 WRONG = st.one_of(st.none(), st.booleans(), st.text(max_size=3), st.complex_numbers(max_magnitude=10), st.just([1.0]))
-VALUE = st.one_of(ANY_FLOAT, ANY_FLOAT, st.integers(-10, 10), WRONG)
+VALUE = st.one_of(ANY_FLOAT, ANY_FLOAT, st.integers(-10, 10), st.integers(), st.just(10**400), WRONG)
 POSITIVE = st.floats(min_value=1e-320, max_value=1e308)  # every positive magnitude, subnormals included
 SILICA = Material(E=7.2e10, nu=0.17, rho=2200.0)
 PAIR = Pair(Sphere(5e-6, SILICA), Sphere(5e-6, SILICA), gamma=0.03)

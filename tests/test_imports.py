@@ -20,6 +20,7 @@ REPORT = "import json, sys; print(json.dumps(sorted(m for m in {heavy} if m in s
 def heavy_modules(code: str, tmp_path, *argv) -> list[str]:
     script = code + "\n" + REPORT.format(heavy=HEAVY)
     done = subprocess.run([sys.executable, "-c", script, *argv], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert done.returncode == 0, done.stderr
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
@@ -35,11 +36,13 @@ CLI = textwrap.dedent("""
 
 @pytest.mark.slow
 @pytest.mark.parametrize("argv", [["--help"], ["--version"], ["show-default"], ["run", "--help"], ["run", "bad.toml"],
-                                  ["run", "outcomes.toml", "--out", "o"]])
+                                  ["run", "outcomes.toml", "--out", "o"], ["run", "verify.toml", "--out", "a-file"]])
 def test_the_cli_imports_no_jax_where_it_needs_none(tmp_path, argv):
     (tmp_path / "bad.toml").write_text(default_scene_text().replace("gamma = 0.03", "gamma = -1.0"))
     (tmp_path / "outcomes.toml").write_text(
         default_scene_text().replace('requests = ["outcomes", "verification", "figures"]', 'requests = ["outcomes"]'))
+    (tmp_path / "verify.toml").write_text(default_scene_text())
+    (tmp_path / "a-file").write_text("an output location that is a file is refused before any work")
     assert heavy_modules(CLI, tmp_path, *argv) == []
 
 
@@ -70,4 +73,4 @@ def test_a_simulation_leaves_the_host_jax_settings_as_they_were(tmp_path):
         assert before == after == (False, "float32"), (before, after)
         assert jax.config.jax_compilation_cache_dir is None  # the program cache is our own
     """)
-    assert "jax" in heavy_modules(code, tmp_path)
+    heavy_modules(code, tmp_path)  # the checks are the script's own asserts

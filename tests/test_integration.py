@@ -92,7 +92,7 @@ def test_contact_time_matches_quadrature(silica_pair, wall_pair):
 
 
 def test_batch_gives_the_same_numbers_as_single_runs(silica_pair):
-    """With the same solver settings (the default, "auto", picks a cheaper solver for one impact)."""
+    """A batch and single impacts with the same solver settings."""
     v = jkr.sticking_velocity(silica_pair) * np.array([0.7, 1.2, 4.0, 90.0])
     batch = simulate_impacts(silica_pair, v, solver="Dopri8")
     for i, x in enumerate(v):
@@ -182,7 +182,7 @@ def test_bad_arguments_are_rejected_before_any_work(silica_pair, kwargs, field):
 def test_batch_fields_are_arrays_of_their_own(silica_pair):
     """Each float field of a batch result is a contiguous, writable array (not a view into the
     compiled program's rows), for one chunk and for several."""
-    for n in (3, 600):
+    for n in (1, 3, 600):
         r = simulate_impacts(silica_pair, jkr.sticking_velocity(silica_pair) * np.geomspace(0.5, 50.0, n),
                              solver="Tsit5", rtol=1e-6, atol=1e-6)
         for name in ("e_n", "contact_time", "energy_drift", "Ws"):

@@ -63,8 +63,26 @@ def test_the_cli_refuses_a_file_as_output_before_computing(tmp_path):
     scene.write_text(VERIFY)
     done = subprocess.run([sys.executable, "-m", "dynamics", "run", str(scene), "--out", str(taken), "--quiet"],
                           capture_output=True, text=True, timeout=300)
-    assert done.returncode == 2 and "is an existing file" in done.stderr and "jax" not in done.stderr
+    assert done.returncode == 2 and "is an existing file" in done.stderr  # (no JAX imported: tests/test_imports.py)
     assert taken.read_text() == "x"
+
+
+def test_the_working_folder_and_folders_above_it_are_refused(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for out in (".", "..", tmp_path):
+        with pytest.raises(InputError, match="working folder"):
+            OutputFolder(out)
+    assert staging_left(tmp_path / "x") == []
+
+
+def test_a_symlinked_output_folder_is_replaced_where_it_points(tmp_path):
+    target, link = tmp_path / "target", tmp_path / "link"
+    target.mkdir()
+    (target / "old.txt").write_text("earlier")
+    link.symlink_to(target)
+    run_scene(parse_scene(OUTCOMES), link, progress=False)
+    assert link.is_symlink() and sorted(contents(link)) == ["results.json"] and sorted(contents(target)) == ["results.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link", "target"]
 
 
 KILLER = textwrap.dedent("""
