@@ -21,6 +21,7 @@ the inputs and builds the results.
 from __future__ import annotations
 
 import functools
+import sys
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -191,9 +192,9 @@ def closed_form_beside(v: np.ndarray, integrated: dict[str, np.ndarray], Ws: np.
 
 
 def _tell_stderr(message: str) -> None:
-    import sys
+    from tqdm import tqdm
 
-    print(f"jkr-impact: {message} ...", file=sys.stderr, flush=True)
+    tqdm.write(f"jkr-impact: {message} ...", file=sys.stderr)  # above any progress bar on stderr
 
 
 #: Largest energy error of a result, as a fraction of its impact's energy max(KE, Ws); a larger one

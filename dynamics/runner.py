@@ -88,11 +88,14 @@ def run_scene(scene: Scene, out_dir: str | Path | None = None, *, progress: bool
     before any work."""
     folder = OutputFolder(out_dir) if out_dir is not None else None
     painter = _start_painter() if folder is not None and scene.wants("figures") else None
+    phases = _Phases(scene, folder is not None, progress)
     try:
-        run = _compute(scene, progress)
+        run = _compute(scene, progress, phases)
         if folder is not None:
+            phases.next("writing the results")
             _write_files(run, folder, painter)
             folder.commit()
+        phases.close()
     finally:
         if painter is not None:  # stopped first: it may still be writing into the staging folder
             _stop(painter)
@@ -101,8 +104,34 @@ def run_scene(scene: Scene, out_dir: str | Path | None = None, *, progress: bool
     return run
 
 
-def _compute(scene: Scene, progress: bool) -> SceneRun:
+class _Phases:
+    """A progress bar over the whole run, one step a phase, on stderr (none when not ``shown``)."""
+
+    def __init__(self, scene: Scene, writes: bool, shown: bool):
+        integrates = any(scene.wants(r) for r in ("verification", "trajectories", "figures"))
+        total = 1 + integrates + scene.wants("verification") + scene.wants("figures") + writes
+        self.bar = None
+        if shown:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc="jkr-impact", unit="phase", leave=False, bar_format="{desc}: {n}/{total} "
+                            "phases [{elapsed}]")
+
+    def next(self, name: str) -> None:
+        if self.bar is not None:
+            if self.bar.desc != "jkr-impact":
+                self.bar.update()
+            self.bar.set_description_str(f"jkr-impact: {name}")
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _compute(scene: Scene, progress: bool, phases: _Phases | None = None) -> SceneRun:
+    phases = phases or _Phases(scene, False, False)
     pair, rule, v = scene.pair, scene.separation, scene.velocities
+    phases.next("closed form")
     run = SceneRun(scene, jkr.jkr_constants(pair), jkr.impact_outcomes(pair, v, rule))
     options = dict(gap=scene.gap, separation=rule, rtol=scene.rtol, atol=scene.atol, solver=scene.solver, max_steps=scene.max_steps)
     # Figures need dense output for three impacts. A short sweep gets it for all its impacts in the
@@ -113,10 +142,13 @@ def _compute(scene: Scene, progress: bool) -> SceneRun:
     if any(scene.wants(r) for r in ("verification", "trajectories", "figures")):
         from .impact import simulate_impacts
 
+        phases.next(f"integrating {v.size} impact{'s' if v.size > 1 else ''}")
         run.result = simulate_impacts(pair, v, trajectory=dense, progress=progress, **options)
     if scene.wants("verification"):
+        phases.next("contact times by quadrature")
         run.contact_time_quadrature = jkr.contact_time(pair, v, rule)
     if scene.wants("figures"):
+        phases.next("trajectories for the figures")
         picks = representative_impacts(run.result, run.v_stick)
         if run.result.trajectory is not None:
             run.representatives = [run.result[i] for i in picks]
