@@ -1,8 +1,8 @@
 """The static settings of a compiled solver program, apart from the solver code.
 
-Kept free of diffrax so that a run which finds its compiled programs on disk (dynamics.impact,
-PROGRAM_CACHE) never imports it: diffrax and its dependencies take ~0.6 s to import, a tenth of
-the CLI's default scene on a second run (measured, docs/performance.md).
+Kept free of JAX and diffrax so that a run which finds its compiled programs in the program cache
+(dynamics.cache) never imports diffrax (~0.6 s), and the scene files and the CLI can check solver
+settings without importing JAX at all.
 """
 
 from __future__ import annotations
