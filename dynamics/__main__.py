@@ -1,6 +1,4 @@
-import sys
-
-from .cli import main
+from .cli import command
 
 if __name__ == "__main__":  # not when a spawned worker process imports it (dynamics.runner)
-    sys.exit(main())
+    command()

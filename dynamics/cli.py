@@ -23,8 +23,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
+import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, NoReturn
+
+if TYPE_CHECKING:
+    from .painter import Painter
 
 DEFAULT_OUT = "jkr-impact-output"
 DEFAULT_HAMAKER = "SiO2:silica:vacuum"
@@ -150,6 +156,26 @@ def main(argv: list[str] | None = None) -> int:
             end="",
         )
         return 0
+    # A scene run's figures are drawn by a painter process; started first, its matplotlib import
+    # overlaps the loading of the scene and the integration (closed by the run, or below)
+    painter = _painter(args)
+    try:
+        return _main(args, painter)
+    finally:
+        if painter is not None:
+            painter.close()
+
+
+def _painter(args: argparse.Namespace) -> Painter | None:
+    """A painter for a scene run that may write figures (dynamics.painter), else None."""
+    if args.command not in (None, "run"):
+        return None
+    from .painter import Painter
+
+    return Painter.start()
+
+
+def _main(args: argparse.Namespace, painter: Painter | None) -> int:
     from .scene import SceneError, default_scene, load_scene
     from .validation import InputError
 
@@ -220,7 +246,9 @@ def main(argv: list[str] | None = None) -> int:
             from .distributed import connect
 
             client = connect(args.scheduler)
-        run = run_scene(scene, out, progress=not (args.json or args.quiet), client=client)
+        run = run_scene(
+            scene, out, progress=not (args.json or args.quiet), client=client, painter=painter
+        )
     except InputError as exc:  # an unusable output folder or scheduler, refused before any work
         print(f"jkr-impact: error: {exc}", file=sys.stderr)
         return 2
@@ -231,5 +259,17 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def command() -> NoReturn:
+    """The ``jkr-impact`` console command: :func:`main`, then the process ends without the
+    interpreter's teardown. Once the outputs are written and closed and the streams flushed, that
+    teardown does nothing a user needs, and with JAX loaded it is ~0.13 s of a 1.2 s warm run
+    (measured). An exception, or an exit from argparse, ends the process the usual way."""
+    code = main()
+    logging.shutdown()  # what the skipped teardown would flush: logging's handlers, the streams
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    command()

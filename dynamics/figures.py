@@ -255,26 +255,13 @@ def scene_figures(
     return list(SCENE_FIGURES)
 
 
-def serve() -> None:
-    """The painter process of a scene run (dynamics.runner): import matplotlib and load a font at
-    once, while the parent computes; then read the arguments of :func:`scene_figures` as a pickle
-    from stdin, draw, and write the list of names (or the exception) as a pickle to stdout."""
-    import io
-    import pickle
-    import sys
-
+def warm_up(sink) -> None:
+    """Draw one small figure into ``sink`` (a file object): what the first figure of a process
+    pays once (matplotlib's import, loading a font, building the mathtext parser, ~40 ms) is then
+    paid before the figures are asked for (dynamics.painter)."""
     fig, ax = _figure((1, 1))
-    ax.set_title("x")
-    fig.savefig(io.BytesIO(), format="png")
-    job = sys.stdin.buffer.read()
-    if not job:  # the parent needs no figures after all
-        return
-    answer: list[str] | Exception
-    try:
-        answer = scene_figures(*pickle.loads(job))
-    except Exception as exc:  # handed to the parent, which raises it
-        answer = exc
-    pickle.dump(answer, sys.stdout.buffer)
+    ax.set_title(r"$x_s$")
+    fig.savefig(sink, format="png")
 
 
 def interaction_energy(pair: Pair, A: float, path: Path) -> None:

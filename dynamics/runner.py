@@ -27,6 +27,7 @@ from . import figures, jkr, regime, report
 from .columns import UNITS
 from .damping import Damping
 from .output import OutputFolder
+from .painter import Painter
 from .results import TRAJECTORY_FIELDS, ImpactOutcomes, ImpactResult
 from .scene import Scene
 
@@ -151,18 +152,41 @@ def run_scene(
     *,
     progress: bool = True,
     client: Client | None = None,
+    painter: Painter | None = None,
 ) -> SceneRun | SweepRun:
     """Compute the scene's requests; write results (and figures) to ``out_dir`` if given, replacing
     an earlier run there as a whole (:mod:`dynamics.output`). An unusable ``out_dir`` is refused
     before any work. A scene of many impacts is streamed (:mod:`dynamics.sweep`: a
     :class:`~dynamics.sweep.SweepRun`); ``client`` (a ``dask.distributed.Client``) runs the
-    integration on its cluster."""
+    integration on its cluster. ``painter``: a :class:`~dynamics.painter.Painter` started earlier
+    (the CLI starts one before it loads the scene), used for the figures if the run writes them;
+    it is closed when the run ends, used or not. Without one, a run that writes figures starts
+    its own."""
     from . import sweep
 
-    if sweep.streamed(scene):
-        return sweep.run_sweep(scene, out_dir, progress=progress, client=client)
-    folder = OutputFolder(out_dir) if out_dir is not None else None
-    painter = _start_painter() if folder is not None and scene.wants("figures") else None
+    try:
+        if sweep.streamed(scene):
+            return sweep.run_sweep(scene, out_dir, progress=progress, client=client)
+        folder = OutputFolder(out_dir) if out_dir is not None else None
+        if folder is None or not scene.wants("figures"):
+            if painter is not None:  # not needed: ended now, not after the run
+                painter.close()
+            painter = None
+        elif painter is None:
+            painter = Painter.start()
+        return _run(scene, folder, progress, client, painter)
+    finally:
+        if painter is not None:
+            painter.close()
+
+
+def _run(
+    scene: Scene,
+    folder: OutputFolder | None,
+    progress: bool,
+    client: Client | None,
+    painter: Painter | None,
+) -> SceneRun:
     phases = _Phases(scene, folder is not None, progress)
     try:
         run = _compute(scene, progress, phases, client)
@@ -173,7 +197,7 @@ def run_scene(
         phases.close()
     finally:
         if painter is not None:  # stopped first: it may still be writing into the staging folder
-            _stop(painter)
+            painter.close()
         if folder is not None:
             folder.discard()
     return run
@@ -275,57 +299,14 @@ def representative_impacts(result: ImpactResult, v_stick: float) -> list[int]:
     return list(dict.fromkeys(picks))
 
 
-def _start_painter():
-    """A process that imports matplotlib while this one computes and then draws the figures while
-    this one writes the rest: matplotlib's import and the drawing were ~1 s of a warm default run.
-    A plain interpreter (:func:`dynamics.figures.serve`), not multiprocessing, which would import
-    the caller's main module again. None where no process can be started."""
-    import subprocess
-    import sys
-
-    try:
-        return subprocess.Popen(
-            [sys.executable, "-c", "from dynamics.figures import serve; serve()"],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-        )
-    except OSError:
-        return None
-
-
-def _draw(painter, args: tuple) -> None:
+def _draw(painter: Painter | None, job: tuple) -> None:
     """The figures, drawn by ``painter`` or, if it is missing or fails, in this process."""
-    import pickle
-
-    if painter is not None:
-        try:
-            answer = pickle.loads(painter.communicate(timeout=PAINTER_TIMEOUT)[0])
-        except Exception:  # the process died, hung or answered nonsense: draw here instead
-            _stop(painter)
-            answer = None
-        if isinstance(answer, Exception):
-            raise answer
-        if answer is not None:
-            return
-    figures.scene_figures(*args)
+    if painter is not None and painter.answer() is not None:
+        return
+    figures.scene_figures(*job)
 
 
-def _stop(painter) -> None:
-    """End the painter if it still runs, and close its pipes (it is reaped either way)."""
-    if painter.poll() is None:
-        painter.kill()
-    if painter.stdin is not None and not painter.stdin.closed:
-        painter.stdin.close()
-    painter.stdin = None
-    painter.communicate()
-
-
-#: Seconds the figures may take in the painter before they are drawn here instead.
-PAINTER_TIMEOUT = 300
-
-
-def _write_files(run: SceneRun, folder: OutputFolder, painter) -> None:
+def _write_files(run: SceneRun, folder: OutputFolder, painter: Painter | None) -> None:
     """Every requested file into the staging folder; the figures by ``painter`` if there is one."""
     scene, staging = run.scene, folder.staging
     if staging is None:
@@ -341,17 +322,8 @@ def _write_files(run: SceneRun, folder: OutputFolder, painter) -> None:
     names += list(figures.SCENE_FIGURES) if scene.wants("figures") else []
     run.files = [str(folder.path / n) for n in names]
     job = (scene.pair, run.result, run.representatives, scene.separation, staging)
-    if painter is not None:  # hand the drawing over first, then write the rest meanwhile
-        import pickle
-
-        try:
-            painter.stdin.write(pickle.dumps(job))
-            painter.stdin.close()
-        except OSError:  # it died: draw here
-            _stop(painter)
-            painter = None
-        else:
-            painter.stdin = None  # closed: communicate() must not flush it
+    if painter is not None and not painter.send(job):  # handed over first: drawn meanwhile
+        painter = None  # it died: drawn here
     (staging / "results.json").write_text(json.dumps(run.as_json(), indent=1))
     if scene.wants("verification"):
         (staging / "verification.txt").write_text(run.text() + "\n")
