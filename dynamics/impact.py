@@ -352,8 +352,9 @@ def _raise_for_status(
         "out_of_steps": f"a solve reached max_steps = {settings.max_steps}; raise max_steps or "
         f"loosen rtol/atol (now {tolerances})"
         + (
-            "; or the damping is so strong that the contact creeps towards equilibrium, never "
-            f"turning nor separating (overdamped: lower eta_n, now {damping.eta_n:g})"
+            "; or the damping is so strong that the contact creeps towards equilibrium more "
+            "slowly than max_steps allows (overdamped: an explicit solver's steps are bounded "
+            f"by the damping rate; raise max_steps or lower eta_n, now {damping.eta_n:g})"
             if damping.model != "none"
             else ""
         ),

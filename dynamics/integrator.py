@@ -23,6 +23,9 @@ An impact is two solves, each ended by an event:
    ``"alpha_s"`` rule and s_c for ``"pull_off"``), or a turning point in tension, v = 0 (upward),
    after which the pair is bound (stuck) and, without damping, oscillates for ever.
 
+A damped pair also ends either solve, bound, where it has settled towards equilibrium (SETTLED):
+past critical damping it creeps there and meets neither event.
+
 Both run as one traced loop over the two phases (``lax.scan``): one solver loop and one event
 search in the compiled program instead of two of each, which makes it ~30 % cheaper to trace and
 compile, with the same numbers.
@@ -82,6 +85,8 @@ class ContactSolution(NamedTuple):
     samples: tuple[jax.Array, ...]  # (s, v, t̃), and W̃ when damped, shape (2·samples,) each
     w_max: jax.Array  # W̃, the energy dissipated by damping, at maximum compression and at the end
     w_end: jax.Array  # (zero without damping)
+    v_max: jax.Array  # v at the end of loading: zero, unless the pair settled while loading
+    settled: jax.Array  # True: a damped pair that settled towards equilibrium (see SETTLED)
 
 
 def _vector_field(tau, y, kappa):
@@ -123,6 +128,22 @@ def _system(kappa, beta, settings: Settings) -> _System:
     if settings.damping == "none":
         return _System(_vector_field, kappa, optimistix.rms_norm)
     return _System(partial(_damped_field, model=settings.damping), (kappa, beta), _damped_norm)
+
+
+#: A damped contact can creep towards equilibrium (overdamped) and reach neither event of its
+#: phase. It ends, bound, where its mechanical energy above equilibrium, ½v² + Ũ(s) − Ũ(s_eq), has
+#: fallen to SETTLED of the binding energy Ũ(s_sep) − Ũ(s_eq). From there it can never separate:
+#: with damping that energy only falls, and separating needs ½v² + Ũ(s) ≥ Ũ(s_sep) at s_sep. Without
+#: damping it never falls, so the elastic solves never end this way; a Hertz pair (no binding
+#: energy) never settles.
+SETTLED = 1e-6
+
+
+def _settling(kappa, s_sep):
+    """The test, on a state, that the contact has settled (see SETTLED)."""
+    u_rest = branch.potential(branch.point("zero_load", kappa), kappa)
+    binding = branch.potential(s_sep, kappa) - u_rest
+    return lambda y: 0.5 * y[1] * y[1] + branch.potential(y[0], kappa) - u_rest <= SETTLED * binding
 
 
 #: Largest solver step in tau. The state is scaled so that a contact lasts a tau of order one, so
@@ -290,6 +311,11 @@ def _at_rest(y):
     return _like(y, y[0], jnp.zeros_like(y[1]), *(y[i] for i in range(2, len(y))))
 
 
+def _settled_or_at_rest(settled, y):
+    """The state y as it is if the pair ``settled`` (SETTLED), else with v = 0."""
+    return jax.tree.map(partial(jnp.where, settled), y, _at_rest(y))
+
+
 def _sample(sol, tau_event, n: int):
     tau = jnp.linspace(0.0, tau_event, n)
     return jax.vmap(sol.evaluate)(tau)
@@ -324,24 +350,32 @@ def contact(
     y0 = _state(branch.point("contact", kappa), v0, packed, damped)
     force_rate = system.velocity_rate
     velocity = lambda y: y[1]
+    settled = _settling(kappa, s_sep) if damped else (lambda y: jnp.zeros((), bool))
 
     def phase(y, unloading):
         """One solve and its event: loading (``unloading`` False) to maximum compression, v = 0;
-        unloading to separation, s = s_sep, or a turning point in tension, v = 0. One traced
-        body serves both (the program then holds one solver loop and one event search, which
-        halves its tracing and compiling)."""
+        unloading to separation, s = s_sep, or a turning point in tension, v = 0; a damped pair
+        also ends where it settled (SETTLED). One traced body serves both (the program then holds
+        one solver loop and one event search, which halves its tracing and compiling)."""
+
+        def event(y):
+            return jnp.where(unloading, (y[0] <= s_sep) | (y[1] > 0.0), y[1] <= 0.0)
 
         def stop(t, y, args, **_):
-            return jnp.where(unloading, (y[0] <= s_sep) | (y[1] > 0.0), y[1] <= 0.0)
+            return event(y) | settled(y) if damped else event(y)
 
         sol = _solve_phase(y, system, stop, settings)
         base, lower = _final(sol), _last_step_bound(sol)
+        # settled before the phase's own event (while unloading: before separating); its state is
+        # the step end, unsearched (a zero-width bracket), and the pair is bound
+        rest = settled(base) & jnp.where(unloading, base[0] > s_sep, base[1] > 0.0)
         # One Newton search serves every ending: a turning point while loading, or while
         # unloading if the last step ended moving up (v > 0: the turning point in tension), else
         # s = s_sep.
-        turned = ~unloading | (base[1] > 0.0)
+        turned = (~unloading | (base[1] > 0.0)) & ~rest
         ending = lambda y: jnp.where(turned, y[1], y[0] - s_sep)
         ending_rate = lambda y: jnp.where(turned, force_rate(y), y[1])
+        lower = jnp.where(rest, 0.0, lower) if damped else lower
         h, y_event, located = _locate(base, system, ending, ending_rate, settings, lower)
         if settings.samples > 0:
             # the phase ends on its located event state: the interpolant agrees with it only to
@@ -355,20 +389,20 @@ def contact(
             sol.result == diffrax.RESULTS.event_occurred,
             sol.result == diffrax.RESULTS.max_steps_reached,
         )
-        out = (h, y_event, located, turned, ended, steps, lower, samples)
         # The turning point is v = 0 by definition; zeroing the rounding residue (~1e-16) matters
         # because diffrax ends a solve at once when a Boolean event already holds at its start.
-        return _at_rest(y_event), out
+        # A settled state is kept as it is (the next phase then ends at once, settled too).
+        out = (h, y_event, located, turned, rest, ended, steps, lower, samples)
+        return _settled_or_at_rest(rest, y_event), out
 
-    _, (h, y_events, located, turned, (event, out_of_steps), steps, lowers, parts) = jax.lax.scan(
-        phase, y0, jnp.array([False, True])
-    )
-    y_max = _at_rest(jax.tree.map(lambda x: x[0], y_events))
+    _, scanned = jax.lax.scan(phase, y0, jnp.array([False, True]))
+    h, y_events, located, turned, rest, (event, out_of_steps), steps, lowers, parts = scanned
+    y_max = _settled_or_at_rest(rest[0], jax.tree.map(lambda x: x[0], y_events))
     y_end = jax.tree.map(lambda x: x[1], y_events)
     h_end, lower = h[1], lowers[1]
     turned = turned[1]
     located = located[0] & located[1]
-    did_separate = ~turned & event[1]
+    did_separate = ~turned & ~rest[1] & event[1]
     if hidden_turns:
         # A turning point below s_sep means the pair passed s_sep before turning, inside the step:
         # the crossing is found backwards from the turning point, on the approaching side of the
@@ -406,6 +440,8 @@ def contact(
         samples=samples,
         w_max=y_max[3] if damped else jnp.zeros_like(y_max[0]),
         w_end=y_end[3] if damped else jnp.zeros_like(y_end[0]),
+        v_max=y_max[1],
+        settled=rest[1],
     )
 
 

@@ -88,8 +88,8 @@ def outcome(x, settings: Settings, packed: bool = False):
     # value at contact; the larger deviation is reported. W̃ (damping) is zero without damping.
     u_contact = branch.potential(branch.point("contact", k), k)
     start = 0.5 * v0**2 + u_contact
-    drifts = (
-        branch.potential(sol.s_max, k) - start,
+    drifts = (  # (v_max is zero unless the pair settled while loading: integrator.SETTLED)
+        0.5 * sol.v_max**2 + branch.potential(sol.s_max, k) - start,
         0.5 * sol.v_end**2 + branch.potential(sol.s_end, k) - start,
     )
     if settings.damping != "none":
@@ -97,8 +97,10 @@ def outcome(x, settings: Settings, packed: bool = False):
     drift = sc.energy * jnp.where(jnp.abs(drifts[0]) > jnp.abs(drifts[1]), *drifts)
     # The energy budget KE_in − KE_out = W_branch + W_damping, each term from the integrated end
     # state: W_branch is the energy left on the branch (at separation the work of separation Ws of
-    # the rule, 8.114–8.115; for a bound pair what it holds at its turning point).
-    w_branch = sc.energy * (branch.potential(sol.s_end, k) - u_contact)
+    # the rule, 8.114–8.115; for a bound pair what it holds at its end, the turning point in
+    # tension, or where a damped pair settled, with its motion's energy then: integrator.SETTLED).
+    held = jnp.where(separated, 0.0, 0.5 * sol.v_end**2)
+    w_branch = sc.energy * (branch.potential(sol.s_end, k) - u_contact + held)
     w_damping = sc.energy * sol.w_end
     values = dict(
         e_n=e_n,

@@ -141,16 +141,18 @@ class ImpactResult:
     before minus after; the whole impact energy for a stuck pair), ``stuck``, the event times
     ``t_contact``, ``t_max``, ``t_separation`` and ``contact_time`` [s] (inf when stuck),
     ``alpha_max`` [m], ``force_max`` [N], ``a_max`` [m] at maximum compression, ``alpha_end`` [m]
-    (separation or turning point in tension), ``energy_drift`` [J] (the energy of the integrated
-    state along the branch, kinetic plus stored, minus its value at contact: the larger deviation of
-    the two event states, maximum compression and the end) and ``steps``. Closed form beside them,
+    (separation, the turning point in tension, or where a damped pair settled), ``energy_drift``
+    [J] (the energy of the integrated state along the branch, kinetic plus stored, minus its value
+    at contact: the larger deviation of the two event states, maximum compression and the end)
+    and ``steps``. Closed form beside them,
     computed from the pair outside the compiled program: ``Ws``, ``v_stick``, ``e_n_closed``, and
     the differences ``de_n = e_n − e_n_closed`` and ``dW = energy_loss − Ws`` (for rebounds).
     ``zeta`` and ``regime`` say whether JKR contact applies (:mod:`dynamics.regime`).
 
     The energy budget, each term from the integrated state: ``W_branch`` [J] is the energy left on
-    the branch at the end (Ws of the rule at separation; for a bound pair what its turning point
-    holds), ``W_damping`` [J] the work of the damping force (integrated as a state of its own), and
+    the branch at the end (Ws of the rule at separation; for a bound pair what it holds at its
+    turning point in tension, or where a damped pair settled, its motion's energy included),
+    ``W_damping`` [J] the work of the damping force (integrated as a state of its own), and
     ``energy_residual`` = energy_loss − W_branch − W_damping. ``damping`` (the model) and
     ``eta_n`` are those of the call (:class:`dynamics.damping.Damping`); with damping,
     ``e_n_closed``, ``de_n`` and ``dW`` still compare with the elastic closed form, so they

@@ -228,9 +228,39 @@ def test_scene_with_damping(tmp_path):
         parse_scene(text.replace("eta_n = 1e13", "eta_n = -1.0"))
 
 
-def test_an_overdamped_contact_is_an_integration_error_that_names_overdamping(silica_pair):
-    """A contact damped far past critical creeps towards equilibrium without an event: the solve
-    runs out of steps, and the error names overdamping as a possible reason."""
+@pytest.mark.parametrize("rule", jkr.SEPARATION_RULES)
+@pytest.mark.parametrize("model", DAMPED)
+def test_an_overdamped_contact_settles_bound_at_equilibrium(silica_pair, model, rule):
+    """A contact damped past critical creeps towards equilibrium and reaches neither a turning
+    point nor separation: it ends bound where its energy above equilibrium is SETTLED of the
+    binding energy, at the zero-load approach, with its energy budget closed (the motion's energy
+    it still holds counted in W_branch)."""
+    from dynamics.integrator import SETTLED
+
+    c = jkr.jkr_constants(silica_pair)
+    k = 1.0  # in the JKR scale
+    s_eq, s_sep = branch.point("zero_load", k), branch.point(rule, k)
+    A = c.a0 / s_eq**2  # the JKR scale: a = A·s²
+    alpha_eq = branch.approach(s_eq, k) * A**2 / silica_pair.R_eff
+    for ratio, beta in ((0.5, 10.0), (3.0, 10.0), (30.0, 30.0)):
+        v = ratio * c.v_stick
+        r = simulate_impact(
+            silica_pair, v, separation=rule, damping=damped(silica_pair, v, model, beta)
+        )
+        assert r.stuck and r.steps < 4096
+        # within SETTLED of the binding energy: |alpha − alpha_eq| of order sqrt(SETTLED)
+        assert abs(r.alpha_end / alpha_eq - 1.0) < 10.0 * SETTLED**0.5
+        assert abs(r.energy_residual) <= 1e-9 * max(r.kinetic_energy, r.Ws)
+        binding = (branch.potential(s_sep, k) - branch.potential(s_eq, k)) / (
+            branch.potential(s_sep, k) - branch.potential(branch.point("contact", k), k)
+        )  # Ũ(s_sep) − Ũ(s_eq), in units of the rule's Ws
+        held = r.W_branch + r.Ws * (binding - 1.0)  # the energy above equilibrium at the end
+        assert 0.0 <= held <= SETTLED * binding * r.Ws * (1.0 + 1e-6)
+
+
+def test_a_contact_too_overdamped_for_max_steps_is_an_error_that_names_overdamping(silica_pair):
+    """Far past critical the explicit solver's steps are bounded by the damping rate, and the
+    creep to equilibrium takes more than max_steps: the error names overdamping."""
     from dynamics.impact import IntegrationError
 
     v = 3.0 * jkr.sticking_velocity(silica_pair)
