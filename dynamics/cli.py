@@ -263,8 +263,11 @@ def command() -> NoReturn:
     """The ``jkr-impact`` console command: :func:`main`, then the process ends without the
     interpreter's teardown. Once the outputs are written and closed and the streams flushed, that
     teardown does nothing a user needs, and with JAX loaded it is ~0.13 s of a 1.2 s warm run
-    (measured). An exception, or an exit from argparse, ends the process the usual way."""
+    (measured). An exception, or an exit from argparse, ends the process the usual way, and so
+    does a run under a profiler, tracer or debugger (they write their results at exit)."""
     code = main()
+    if sys.getprofile() is not None or sys.gettrace() is not None:
+        sys.exit(code)
     logging.shutdown()  # what the skipped teardown would flush: logging's handlers, the streams
     sys.stdout.flush()
     sys.stderr.flush()

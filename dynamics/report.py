@@ -62,24 +62,33 @@ def verification_table(r: ImpactResult, v_stick: float, contact_time_quadrature:
         f" {'dt_c/t_c':>9} {'steps':>5}"
     )
     lines = [head, "-" * len(head)]
-    for i in range(len(r)):
-        x = r[i]
-        residual = x.energy_residual / x.kinetic_energy
-        if x.stuck:  # (with damping the elastic closed form may still rebound)
-            closed = "stuck" if x.e_n_closed == 0.0 else f"{x.e_n_closed:.14f}"
+    # the columns as Python floats, computed as whole arrays (a row per r[i] was most of the
+    # table's time in a 2000-speed sweep)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        column = {
+            "ratio": np.asarray(r.v_impact) / v_stick,
+            "residual": np.asarray(r.energy_residual) / np.asarray(r.kinetic_energy),
+            "dW": np.asarray(r.dW) / np.asarray(r.kinetic_energy),
+            "dt": np.asarray(r.contact_time) / np.asarray(contact_time_quadrature) - 1.0,
+        }
+    names = ("stuck", "e_n", "e_n_closed", "de_n", "energy_loss", "Ws", "W_damping")
+    column |= {name: np.asarray(getattr(r, name)) for name in names + ("contact_time", "steps")}
+    rows = zip(*(np.atleast_1d(c).tolist() for c in column.values()))
+    for ratio, residual, dW, dt, stuck, e_n, closed, de_n, loss, Ws, W_d, t_c, steps in rows:
+        steps = int(steps)
+        if stuck:  # (with damping the elastic closed form may still rebound)
+            closed = "stuck" if closed == 0.0 else f"{closed:.14f}"
             lines.append(
-                f"{x.v_impact / v_stick:>9.4g} {'stuck':>17} {closed:>17} {'':>9}"
-                f" {x.energy_loss:>12.5e} {x.Ws:>12.5e} {'':>10} {x.W_damping:>11.4e}"
+                f"{ratio:>9.4g} {'stuck':>17} {closed:>17} {'':>9}"
+                f" {loss:>12.5e} {Ws:>12.5e} {'':>10} {W_d:>11.4e}"
                 f" {residual:>9.1e} {'inf':>12} {'':>9}"
-                f" {x.steps:>5}"
+                f" {steps:>5}"
             )
             continue
-        dt = x.contact_time / contact_time_quadrature[i] - 1.0
         lines.append(
-            f"{x.v_impact / v_stick:>9.4g} {x.e_n:>17.14f} {x.e_n_closed:>17.14f} {x.de_n:>9.1e}"
-            f" {x.energy_loss:>12.5e} {x.Ws:>12.5e} {x.dW / x.kinetic_energy:>10.1e}"
-            f" {x.W_damping:>11.4e}"
-            f" {residual:>9.1e} {x.contact_time:>12.5e} {dt:>9.1e} {x.steps:>5}"
+            f"{ratio:>9.4g} {e_n:>17.14f} {closed:>17.14f} {de_n:>9.1e}"
+            f" {loss:>12.5e} {Ws:>12.5e} {dW:>10.1e} {W_d:>11.4e}"
+            f" {residual:>9.1e} {t_c:>12.5e} {dt:>9.1e} {steps:>5}"
         )
     return "\n".join(lines)
 

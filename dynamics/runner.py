@@ -63,6 +63,9 @@ class SceneRun:
     representatives: list[ImpactResult] = field(default_factory=list)
     contact_time_quadrature: np.ndarray | None = None
     files: list[str] = field(default_factory=list)
+    _table: tuple[ImpactResult, np.ndarray, str] | None = field(
+        default=None, repr=False, compare=False
+    )
 
     @property
     def v_stick(self) -> float:
@@ -89,7 +92,7 @@ class SceneRun:
                 "Verification: time integration against the closed form (Thornton & Ning 1998: "
                 "v_s from the work of separation, e_n = [1 - (v_s/v)^2]^1/2) and the contact time "
                 "by quadrature",
-                report.verification_table(self.result, self.v_stick, quadrature),
+                self._verification_table(self.result, quadrature),
                 report.summary_line(self.result),
             ]
         elif s.wants("outcomes"):
@@ -101,6 +104,14 @@ class SceneRun:
         if self.files:
             parts += ["", "Wrote: " + ", ".join(self.files)]
         return "\n".join(parts)
+
+    def _verification_table(self, result: ImpactResult, quadrature: np.ndarray) -> str:
+        """The verification table, made once (the file and the printout show the same one)."""
+        made = self._table
+        if made is None or made[0] is not result or made[1] is not quadrature:
+            made = result, quadrature, report.verification_table(result, self.v_stick, quadrature)
+            self._table = made
+        return made[2]
 
     def as_json(self) -> dict:
         out = scene_json(self.scene, self.constants)
@@ -351,8 +362,8 @@ def finite_or_none(x: Any) -> Any:
     """JSON has no inf or NaN: non-finite floats become null (documented in docs/scenes.md)."""
     if isinstance(x, dict):
         return {k: finite_or_none(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [finite_or_none(v) for v in x]
+    if isinstance(x, (list, tuple)):  # (finite floats, the common case, without a call each)
+        return [v if type(v) is float and math.isfinite(v) else finite_or_none(v) for v in x]
     if isinstance(x, (float, np.floating)):
         return float(x) if math.isfinite(x) else None
     if isinstance(x, np.generic):
