@@ -158,24 +158,19 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     # A scene run's figures are drawn by a painter process; started first, its matplotlib import
     # overlaps the loading of the scene and the integration (closed by the run, or below)
-    painter = _painter(args)
+    painters: list[Painter] = []
+    if args.command in (None, "run"):  # a scene run, which may write figures
+        from . import painter
+
+        painters = painter.start()
     try:
-        return _main(args, painter)
+        return _main(args, painters)
     finally:
-        if painter is not None:
-            painter.close()
+        for p in painters:
+            p.close()
 
 
-def _painter(args: argparse.Namespace) -> Painter | None:
-    """A painter for a scene run that may write figures (dynamics.painter), else None."""
-    if args.command not in (None, "run"):
-        return None
-    from .painter import Painter
-
-    return Painter.start()
-
-
-def _main(args: argparse.Namespace, painter: Painter | None) -> int:
+def _main(args: argparse.Namespace, painters: list[Painter]) -> int:
     from .scene import SceneError, default_scene, load_scene
     from .validation import InputError
 
@@ -247,7 +242,7 @@ def _main(args: argparse.Namespace, painter: Painter | None) -> int:
 
             client = connect(args.scheduler)
         run = run_scene(
-            scene, out, progress=not (args.json or args.quiet), client=client, painter=painter
+            scene, out, progress=not (args.json or args.quiet), client=client, painters=painters
         )
     except InputError as exc:  # an unusable output folder or scheduler, refused before any work
         print(f"jkr-impact: error: {exc}", file=sys.stderr)

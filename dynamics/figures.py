@@ -234,15 +234,24 @@ def _save(fig: Figure, path: Path) -> None:
 SCENE_FIGURES = ("force_approach.png", "restitution.png", "time_history.png", "energy.png")
 
 
+def shares(count: int) -> list[tuple[str, ...]]:
+    """SCENE_FIGURES in ``count`` shares of about equal drawing time (for that many painters,
+    dynamics.painter): the force and time-history figures take ~1.5× the others (measured)."""
+    order = ("time_history.png", "force_approach.png", "restitution.png", "energy.png")
+    return [order[i::count] for i in range(count) if order[i::count]]
+
+
 def scene_figures(
     pair: Pair,
     result: RestitutionPoints,
     representatives: Sequence[ImpactResult],
     separation: str,
     folder: Path,
+    names: Sequence[str] = SCENE_FIGURES,
 ) -> list[str]:
-    """Draw the figures of a scene run into ``folder`` (``result``: the batch, for the e_n points;
-    ``representatives``: up to three impacts with trajectories); returns the file names."""
+    """Draw the figures ``names`` (of SCENE_FIGURES) of a scene run into ``folder`` (``result``:
+    the batch, for the e_n points; ``representatives``: up to three impacts with trajectories);
+    returns the file names."""
     rebound = next((r for r in representatives if not r.stuck), representatives[0])
     draw = {
         "force_approach.png": lambda p: force_approach(pair, representatives, separation, p),
@@ -250,9 +259,9 @@ def scene_figures(
         "time_history.png": lambda p: time_history(pair, representatives, separation, p),
         "energy.png": lambda p: energy_budget(rebound, p),
     }
-    for name in SCENE_FIGURES:
+    for name in names:
         draw[name](Path(folder) / name)
-    return list(SCENE_FIGURES)
+    return list(names)
 
 
 def warm_up(sink) -> None:

@@ -21,6 +21,22 @@ import sys
 TIMEOUT = 300
 
 
+def start() -> list[Painter]:
+    """Painters for one scene run: two where the machine has the cores for them to draw at the
+    same time (each draws a share of the figures, dynamics.figures.shares), else one; none where
+    no process can be started."""
+    import os
+
+    count = 2 if (os.cpu_count() or 1) >= 4 else 1
+    return [p for p in (Painter.start() for _ in range(count)) if p is not None]
+
+
+def close_all(painters) -> None:
+    """:meth:`Painter.close` each of ``painters``."""
+    for p in painters:
+        p.close()
+
+
 class Painter:
     """A painter process, started by :meth:`start`; :meth:`draw` hands it its one job, and
     :meth:`close` ends it (safe to call at any time, and more than once)."""
@@ -44,7 +60,8 @@ class Painter:
             return None
 
     def send(self, job: tuple) -> bool:
-        """Hand over the arguments of ``scene_figures``; False if the painter is gone."""
+        """Hand over the arguments of ``scene_figures``, its ``names`` included; False if the
+        painter is gone."""
         stdin = self.process.stdin
         if stdin is None:
             return False

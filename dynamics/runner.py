@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypedDict
@@ -163,32 +164,30 @@ def run_scene(
     *,
     progress: bool = True,
     client: Client | None = None,
-    painter: Painter | None = None,
+    painters: Sequence[Painter] = (),
 ) -> SceneRun | SweepRun:
     """Compute the scene's requests; write results (and figures) to ``out_dir`` if given, replacing
     an earlier run there as a whole (:mod:`dynamics.output`). An unusable ``out_dir`` is refused
     before any work. A scene of many impacts is streamed (:mod:`dynamics.sweep`: a
     :class:`~dynamics.sweep.SweepRun`); ``client`` (a ``dask.distributed.Client``) runs the
-    integration on its cluster. ``painter``: a :class:`~dynamics.painter.Painter` started earlier
-    (the CLI starts one before it loads the scene), used for the figures if the run writes them;
-    it is closed when the run ends, used or not. Without one, a run that writes figures starts
-    its own."""
-    from . import sweep
+    integration on its cluster. ``painters``: :class:`~dynamics.painter.Painter` processes started
+    earlier (the CLI starts them before it loads the scene), which draw the figures if the run
+    writes them; they are closed when the run ends, used or not. Without any, a run that writes
+    figures starts its own (:func:`dynamics.painter.start`)."""
+    from . import painter, sweep
 
     try:
         if sweep.streamed(scene):
             return sweep.run_sweep(scene, out_dir, progress=progress, client=client)
         folder = OutputFolder(out_dir) if out_dir is not None else None
         if folder is None or not scene.wants("figures"):
-            if painter is not None:  # not needed: ended now, not after the run
-                painter.close()
-            painter = None
-        elif painter is None:
-            painter = Painter.start()
-        return _run(scene, folder, progress, client, painter)
+            painter.close_all(painters)  # not needed: ended now, not after the run
+            painters = ()
+        elif not painters:
+            painters = painter.start()
+        return _run(scene, folder, progress, client, painters)
     finally:
-        if painter is not None:
-            painter.close()
+        painter.close_all(painters)
 
 
 def _run(
@@ -196,19 +195,20 @@ def _run(
     folder: OutputFolder | None,
     progress: bool,
     client: Client | None,
-    painter: Painter | None,
+    painters: Sequence[Painter],
 ) -> SceneRun:
+    from .painter import close_all
+
     phases = _Phases(scene, folder is not None, progress)
     try:
         run = _compute(scene, progress, phases, client)
         if folder is not None:
             phases.next("writing the results")
-            _write_files(run, folder, painter)
+            _write_files(run, folder, painters)
             folder.commit()
         phases.close()
     finally:
-        if painter is not None:  # stopped first: it may still be writing into the staging folder
-            painter.close()
+        close_all(painters)  # first: a painter may still be writing into the staging folder
         if folder is not None:
             folder.discard()
     return run
@@ -310,15 +310,9 @@ def representative_impacts(result: ImpactResult, v_stick: float) -> list[int]:
     return list(dict.fromkeys(picks))
 
 
-def _draw(painter: Painter | None, job: tuple) -> None:
-    """The figures, drawn by ``painter`` or, if it is missing or fails, in this process."""
-    if painter is not None and painter.answer() is not None:
-        return
-    figures.scene_figures(*job)
-
-
-def _write_files(run: SceneRun, folder: OutputFolder, painter: Painter | None) -> None:
-    """Every requested file into the staging folder; the figures by ``painter`` if there is one."""
+def _write_files(run: SceneRun, folder: OutputFolder, painters: Sequence[Painter]) -> None:
+    """Every requested file into the staging folder; the figures by ``painters`` if there are
+    any, shared out between them (:func:`dynamics.figures.shares`), else here."""
     scene, staging = run.scene, folder.staging
     if staging is None:
         raise RuntimeError("the output folder was committed or discarded already")
@@ -332,9 +326,14 @@ def _write_files(run: SceneRun, folder: OutputFolder, painter: Painter | None) -
     ]
     names += list(figures.SCENE_FIGURES) if scene.wants("figures") else []
     run.files = [str(folder.path / n) for n in names]
-    job = (scene.pair, run.result, run.representatives, scene.separation, staging)
-    if painter is not None and not painter.send(job):  # handed over first: drawn meanwhile
-        painter = None  # it died: drawn here
+    job: tuple = (scene.pair, run.result, run.representatives, scene.separation, staging)
+    drawing: list[tuple[Painter | None, tuple[str, ...]]] = []
+    if scene.wants("figures"):  # handed over first, drawn while the rest is written
+        shares = figures.shares(max(len(painters), 1))
+        drawing = [
+            (p if p.send((*job, share)) else None, share) for p, share in zip(painters, shares)
+        ]
+        drawing += [(None, share) for share in shares[len(drawing) :]]
     (staging / "results.json").write_text(json.dumps(run.as_json(), indent=1))
     if scene.wants("verification"):
         (staging / "verification.txt").write_text(run.text() + "\n")
@@ -354,8 +353,9 @@ def _write_files(run: SceneRun, folder: OutputFolder, painter: Painter | None) -
             units=np.array(json.dumps(units)),  # {quantity: unit}, as JSON
             **arrays,
         )
-    if scene.wants("figures"):
-        _draw(painter, job)
+    for p, share in drawing:  # any a painter did not draw (it failed or was missing): here
+        if p is None or p.answer() is None:
+            figures.scene_figures(*job, share)
 
 
 def finite_or_none(x: Any) -> Any:
