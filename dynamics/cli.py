@@ -259,14 +259,28 @@ def command() -> NoReturn:
     interpreter's teardown. Once the outputs are written and closed and the streams flushed, that
     teardown does nothing a user needs, and with JAX loaded it is ~0.13 s of a 1.2 s warm run
     (measured). An exception, or an exit from argparse, ends the process the usual way, and so
-    does a run under a profiler, tracer or debugger (they write their results at exit)."""
+    does a run under a profiler, tracer, coverage or a debugger (they write their results at
+    exit)."""
     code = main()
-    if sys.getprofile() is not None or sys.gettrace() is not None:
+    if _observed():
         sys.exit(code)
     logging.shutdown()  # what the skipped teardown would flush: logging's handlers, the streams
-    sys.stdout.flush()
-    sys.stderr.flush()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except BrokenPipeError:  # the reader went away (``jkr-impact | head``): nothing to flush to
+        pass
     os._exit(code)
+
+
+def _observed() -> bool:
+    """Whether a profiler, tracer or debugger watches this process: the hooks of sys.setprofile
+    and sys.settrace, and from Python 3.12 the tools of sys.monitoring (cProfile and coverage use
+    those there)."""
+    if sys.getprofile() is not None or sys.gettrace() is not None:
+        return True
+    monitoring = getattr(sys, "monitoring", None)
+    return monitoring is not None and any(monitoring.get_tool(i) for i in range(6))
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from __future__ import annotations
 import pickle
 import subprocess
 import sys
+import threading
 
 #: Seconds the figures may take in the painter before they are drawn in the caller instead.
 TIMEOUT = 300
@@ -61,17 +62,14 @@ class Painter:
 
     def send(self, job: tuple) -> bool:
         """Hand over the arguments of ``scene_figures``, its ``names`` included; False if the
-        painter is gone."""
+        painter is gone. The job is larger than a pipe holds and the painter reads it only once
+        it is ready, so a thread of its own writes it: the caller goes on at once, and a painter
+        that hangs costs at most :data:`TIMEOUT` in :meth:`answer`, which then ends it."""
         stdin = self.process.stdin
-        if stdin is None:
+        if stdin is None or self.process.poll() is not None:
             return False
-        try:
-            stdin.write(pickle.dumps(job))
-            stdin.close()
-        except OSError:
-            self.close()
-            return False
-        self.process.stdin = None  # closed: nothing may flush it again
+        self.process.stdin = None  # the writer owns the pipe now, and closes it
+        threading.Thread(target=_write, args=(stdin, pickle.dumps(job)), daemon=True).start()
         return True
 
     def answer(self) -> list[str] | None:
@@ -100,6 +98,20 @@ class Painter:
                 pipe.close()
         process.stdin = process.stdout = None
         process.wait()
+
+
+def _write(pipe, payload: bytes) -> None:
+    """``payload`` into ``pipe``, which is then closed; a painter that went away meanwhile (a
+    broken pipe) is found out by :meth:`Painter.answer`."""
+    try:
+        pipe.write(payload)
+    except (OSError, ValueError):
+        pass
+    finally:
+        try:
+            pipe.close()
+        except (OSError, ValueError):
+            pass
 
 
 def _read(process: subprocess.Popen, timeout: float) -> bytes:

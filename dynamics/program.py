@@ -99,7 +99,7 @@ def outcome(x, settings: Settings, packed: bool = False):
     # state: W_branch is the energy left on the branch (at separation the work of separation Ws of
     # the rule, 8.114–8.115; for a bound pair what it holds at its end, the turning point in
     # tension, or where a damped pair settled, with its motion's energy then: integrator.SETTLED).
-    held = jnp.where(separated, 0.0, 0.5 * sol.v_end**2)
+    held = jnp.where(sol.settled, 0.5 * sol.v_end**2, 0.0)  # (at a turning point v_end = 0)
     w_branch = sc.energy * (branch.potential(sol.s_end, k) - u_contact + held)
     w_damping = sc.energy * sol.w_end
     values = dict(

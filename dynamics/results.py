@@ -140,13 +140,14 @@ class ImpactResult:
     From the integrated state: ``e_n``, ``v_rebound`` [m/s], ``energy_loss`` [J] (kinetic energy
     before minus after; the whole impact energy for a stuck pair), ``stuck``, the event times
     ``t_contact``, ``t_max``, ``t_separation`` and ``contact_time`` [s] (inf when stuck),
-    ``alpha_max`` [m], ``force_max`` [N], ``a_max`` [m] at maximum compression, ``alpha_end`` [m]
+    ``alpha_max`` [m], ``force_max`` [N], ``a_max`` [m] at maximum compression (for a damped
+    pair that settled while loading, at the settled state: docs/physics.md), ``alpha_end`` [m]
     (separation, the turning point in tension, or where a damped pair settled), ``energy_drift``
     [J] (the energy of the integrated state along the branch, kinetic plus stored, minus its value
     at contact: the larger deviation of the two event states, maximum compression and the end)
-    and ``steps``. Closed form beside them,
-    computed from the pair outside the compiled program: ``Ws``, ``v_stick``, ``e_n_closed``, and
-    the differences ``de_n = e_n − e_n_closed`` and ``dW = energy_loss − Ws`` (for rebounds).
+    and ``steps``. Closed form beside them, computed from the pair outside the compiled program:
+    ``Ws``, ``v_stick``, ``e_n_closed``, and the differences ``de_n = e_n − e_n_closed`` and
+    ``dW = energy_loss − Ws`` (for rebounds).
     ``zeta`` and ``regime`` say whether JKR contact applies (:mod:`dynamics.regime`).
 
     The energy budget, each term from the integrated state: ``W_branch`` [J] is the energy left on

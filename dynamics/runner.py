@@ -20,7 +20,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypedDict
+from typing import TYPE_CHECKING, Any, TypedDict, cast
 
 import numpy as np
 
@@ -177,7 +177,8 @@ def run_scene(
     from . import painter, sweep
 
     try:
-        if sweep.streamed(scene):
+        if sweep.streamed(scene):  # draws its figures itself, at the end: not needed
+            painter.close_all(painters)
             return sweep.run_sweep(scene, out_dir, progress=progress, client=client)
         folder = OutputFolder(out_dir) if out_dir is not None else None
         if folder is None or not scene.wants("figures"):
@@ -326,9 +327,12 @@ def _write_files(run: SceneRun, folder: OutputFolder, painters: Sequence[Painter
     ]
     names += list(figures.SCENE_FIGURES) if scene.wants("figures") else []
     run.files = [str(folder.path / n) for n in names]
-    job: tuple = (scene.pair, run.result, run.representatives, scene.separation, staging)
     drawing: list[tuple[Painter | None, tuple[str, ...]]] = []
     if scene.wants("figures"):  # handed over first, drawn while the rest is written
+        if run.result is None:
+            raise RuntimeError("the figures need the batch integration, which did not run")
+        batch = cast(figures.RestitutionPoints, run.result)  # (its fields are arrays)
+        job = (scene.pair, batch, run.representatives, scene.separation, staging)
         shares = figures.shares(max(len(painters), 1))
         drawing = [
             (p if p.send((*job, share)) else None, share) for p, share in zip(painters, shares)

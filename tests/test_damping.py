@@ -174,12 +174,14 @@ def test_energy_budget_residual_over_random_impacts(pair, log_ratios, beta, mode
     etas = [eta_for(pair, x, model, beta) for x in v]
     for x, eta in zip(v, etas):  # one eta_n a call: the budget must close for each
         r = simulate_impact(pair, x, separation=rule, damping=Damping(model, eta))
-        # relative to the impact's energy, max(KE, Ws): KE for a rebound; a slow bound pair's
-        # states (and so their errors) are of the order of Ws ≫ KE (measured: 2.3e-9·KE at
-        # v = 0.01·v_s, 2.3e-13·Ws)
-        assert abs(r.energy_residual) <= 1e-9 * max(r.kinetic_energy, r.Ws)
+        # a rebound: 1e-9·KE (it had KE > Ws + W_damping); a bound pair: 1e-9·max(KE, Ws), since
+        # its end position's error costs ~δs·Ws of branch energy however small KE is (measured:
+        # 2.3e-9·KE at v = 0.01·v_s, 2.3e-13·Ws; docs/physics.md, The energy budget)
+        scale = max(r.kinetic_energy, r.Ws) if r.stuck else r.kinetic_energy
+        assert abs(r.energy_residual) <= 1e-9 * scale
         assert r.W_damping >= 0.0 and np.isfinite(r.W_branch)
         if not r.stuck:
+            assert r.kinetic_energy > r.Ws
             assert r.W_branch == pytest.approx(r.Ws, rel=1e-8)
 
 
