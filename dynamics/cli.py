@@ -258,18 +258,22 @@ def command() -> NoReturn:
     """The ``jkr-impact`` console command: :func:`main`, then the process ends without the
     interpreter's teardown. Once the outputs are written and closed and the streams flushed, that
     teardown does nothing a user needs, and with JAX loaded it is ~0.13 s of a 1.2 s warm run
-    (measured). An exception, or an exit from argparse, ends the process the usual way, and so
-    does a run under a profiler, tracer, coverage or a debugger (they write their results at
-    exit)."""
-    code = main()
+    (measured). A reader that went away ends it with status 1, not a traceback. An exception, or
+    an exit from argparse, ends the process the usual way, and so does a run under a profiler,
+    tracer, coverage or a debugger (they write their results at exit)."""
+    try:
+        code = main()
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # The reader went away (``jkr-impact | head``): no traceback, exit status 1, and stdout
+        # pointed at devnull so that nothing tries to flush into the closed pipe again (Python's
+        # documented remedy; the run's files were committed before it printed).
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 1
     if _observed():
         sys.exit(code)
     logging.shutdown()  # what the skipped teardown would flush: logging's handlers, the streams
-    try:
-        sys.stdout.flush()
-        sys.stderr.flush()
-    except BrokenPipeError:  # the reader went away (``jkr-impact | head``): nothing to flush to
-        pass
+    sys.stderr.flush()
     os._exit(code)
 
 

@@ -252,3 +252,41 @@ def test_binary_and_absurdly_nested_scene_files_are_scene_errors(tmp_path):
         load_scene(binary)
     with pytest.raises(SceneError, match="nested too deeply"):
         parse_scene("a = " + "[" * 5000 + "]" * 5000)
+
+
+def test_the_console_command_ends_with_its_output_and_exit_code(tmp_path):
+    """``python -m dynamics`` (the console command, which ends without the interpreter's teardown)
+    delivers all it printed through a pipe and writes every file; a bad scene ends with code 2 and
+    its message; a reader that stops early (``| head``) gets no traceback, and the status is 1."""
+    import subprocess
+    import sys
+
+    scene = tmp_path / "s.toml"
+    scene.write_text(
+        default_scene_text().replace(
+            'requests = ["outcomes", "verification", "figures"]', 'requests = ["verification"]'
+        )
+    )
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "dynamics", "run", str(scene), "--quiet", "--out", str(out)]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.rstrip().endswith(f"{out / 'verification.txt'}")  # the last line arrived
+    assert (out / "verification.txt").read_text().rstrip() == done.stdout.rstrip()
+    assert json.loads((out / "results.json").read_text())["simulation"]["e_n"]
+
+    scene.write_text(default_scene_text().replace("gamma = 0.03", "gamma = -1.0"))
+    bad = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert bad.returncode == 2 and "gamma" in bad.stderr and bad.stdout == ""
+
+    long = default_scene_text().replace(  # a table far larger than a pipe holds
+        "v_over_v_stick = [0.5, 0.9, 0.999, 1.001, 1.01, 1.1, 1.5, 2.0, 3.0, 5.0, 10.0, 20.0, "
+        "50.0, 100.0]",
+        "v_over_v_stick = { start = 0.5, stop = 100.0, num = 1000 }",
+    )
+    scene.write_text(long.replace('"verification", "figures"]', '"verification"]'))
+    head = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert head.stdout is not None and head.stdout.readline()  # one line, then the reader goes
+    head.stdout.close()
+    _, stderr = head.communicate(timeout=600)
+    assert b"Traceback" not in stderr and head.returncode == 1
