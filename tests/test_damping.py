@@ -185,6 +185,30 @@ def test_energy_budget_residual_over_random_impacts(pair, log_ratios, beta, mode
             assert r.W_branch == pytest.approx(r.Ws, rel=1e-8)
 
 
+@pytest.mark.slow  # six more programs compiled (three models, two rules, a larger max_steps)
+@pytest.mark.filterwarnings("ignore::dynamics.regime.DMTRegimeWarning")
+@given(
+    pairs(),
+    st.floats(-2.0, 3.0),
+    st.floats(1.0, 10.0),
+    st.sampled_from(DAMPED),
+    st.sampled_from(jkr.SEPARATION_RULES),
+)
+def test_energy_budget_over_random_impacts_damped_to_past_critical(
+    pair, log_ratio, beta, model, rule
+):
+    """Damped to past critical, most contacts settle (integrator.SETTLED): the budget closes as
+    for weak damping. The creep can take ~15,000 steps (β = 10 at 1000·v_s, measured), so
+    max_steps is raised; at the default the limit is the error that names overdamping (tested
+    in test_a_contact_too_overdamped_for_max_steps_is_an_error_that_names_overdamping)."""
+    v = 10.0**log_ratio * jkr.sticking_velocity(pair, rule)
+    damping = Damping(model, eta_for(pair, v, model, beta))
+    r = simulate_impact(pair, v, separation=rule, damping=damping, max_steps=1 << 16)
+    scale = max(r.kinetic_energy, r.Ws) if r.stuck else r.kinetic_energy
+    assert abs(r.energy_residual) <= 1e-9 * scale
+    assert r.W_damping >= 0.0 and np.isfinite(r.W_branch)
+
+
 def test_sticking_velocity_without_damping_is_the_closed_form(silica_pair):
     from dynamics.sticking import sticking_velocity
 
