@@ -39,8 +39,9 @@ def close_all(painters) -> None:
 
 
 class Painter:
-    """A painter process, started by :meth:`start`; :meth:`draw` hands it its one job, and
-    :meth:`close` ends it (safe to call at any time, and more than once)."""
+    """A painter process, started by :meth:`start`: :meth:`send` hands it its one job,
+    :meth:`answer` waits for what it drew, and :meth:`close` ends it (safe to call at any time,
+    and more than once)."""
 
     def __init__(self, process: subprocess.Popen):
         self.process = process
@@ -115,7 +116,8 @@ def _write(pipe, payload: bytes) -> None:
 
 
 def _read(process: subprocess.Popen, timeout: float) -> bytes:
-    """All of ``process``'s stdout, within ``timeout`` seconds (else ``TimeoutError``)."""
+    """All of ``process``'s stdout, up to its end; ``TimeoutError`` if it says nothing for
+    ``timeout`` seconds."""
     import os
     import selectors
 
