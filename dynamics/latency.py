@@ -80,6 +80,15 @@ def _timed(argv: list[str], env: dict[str, str]) -> tuple[float, str]:
     return time.perf_counter() - start, done.stdout
 
 
+def _version(distribution: str) -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version(distribution)
+    except metadata.PackageNotFoundError:
+        return "(not installed)"
+
+
 def run_latency(out: str | Path, rounds: int = ROUNDS) -> str:
     """Measure, write ``latency.md`` and ``latency.json`` into ``out`` and return the table."""
     out = Path(out)
@@ -144,6 +153,9 @@ def run_latency(out: str | Path, rounds: int = ROUNDS) -> str:
         f"{1e6 * single:.0f} µs",
         "",
     ]
+    # the floor depends on them (ml_dtypes 0.7.0 alone adds ~0.55 s to it: docs/performance.md)
+    versions = ", ".join(f"{name} {_version(name)}" for name in ("jax", "jaxlib", "ml_dtypes"))
+    lines += [f"Floor measured with {versions}.", ""]
     text = "\n".join(lines)
     (out / "latency.md").write_text(
         f"# Time to first result\n\nBest of {rounds} rounds, fresh processes.\n\n{text}"
