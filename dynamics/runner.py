@@ -38,7 +38,7 @@ if TYPE_CHECKING:
     from .sweep import SweepRun
 
 
-class _SolveOptions(TypedDict):
+class SolveOptions(TypedDict):
     """The scene's solver keywords of simulate_impacts, the same for every call of a run."""
 
     gap: float
@@ -48,6 +48,19 @@ class _SolveOptions(TypedDict):
     solver: str
     max_steps: int
     damping: Damping
+
+
+def solve_options(scene: Scene) -> SolveOptions:
+    """The keyword arguments of :func:`dynamics.impact.simulate_impacts` a scene sets."""
+    return SolveOptions(
+        gap=scene.gap,
+        separation=scene.separation,
+        rtol=scene.rtol,
+        atol=scene.atol,
+        solver=scene.solver,
+        max_steps=scene.max_steps,
+        damping=scene.damping,
+    )
 
 
 #: Sweeps of at most this many impacts take the figures' dense output from the batch (see
@@ -251,15 +264,7 @@ def _compute(
     pair, rule, v = scene.pair, scene.separation, scene.velocities
     phases.next("closed form")
     run = SceneRun(scene, jkr.jkr_constants(pair), jkr.impact_outcomes(pair, v, rule))
-    options = _SolveOptions(
-        gap=scene.gap,
-        separation=rule,
-        rtol=scene.rtol,
-        atol=scene.atol,
-        solver=scene.solver,
-        max_steps=scene.max_steps,
-        damping=scene.damping,
-    )
+    options = solve_options(scene)
     # Figures need dense output for three impacts. A short sweep gets it for all its impacts in the
     # batch itself: the same steps and numbers, and one compiled program instead of two. But dense
     # output holds the solver's data of every step up to max_steps, ~4 MB an impact, so longer

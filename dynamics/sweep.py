@@ -130,13 +130,14 @@ def compute_chunk(
     timing: dict = {}
     if integrates(scene):
         from .impact import simulate_impacts
+        from .runner import solve_options
 
         result = simulate_impacts(
             scene.pair,
             v,
             trajectory=scene.wants("trajectories"),
             samples=scene.samples,
-            **run_options(scene),
+            **solve_options(scene),
         )
         tables["simulation"] = result_columns(result)
         if scene.wants("verification"):
@@ -147,19 +148,6 @@ def compute_chunk(
             tables["trajectories"] = trajectory_columns(result, lo, scene.samples)
         timing = result.timing or {}
     return tables, timing
-
-
-def run_options(scene: Scene) -> dict:
-    """The keyword arguments of :func:`dynamics.impact.simulate_impacts` a scene sets."""
-    return dict(
-        gap=scene.gap,
-        separation=scene.separation,
-        rtol=scene.rtol,
-        atol=scene.atol,
-        solver=scene.solver,
-        max_steps=scene.max_steps,
-        damping=scene.damping,
-    )
 
 
 def result_columns(result: ImpactResult) -> dict[str, np.ndarray]:
@@ -382,13 +370,14 @@ def _figures(scene: Scene, picks: Picks, staging: Path) -> list[str]:
     with their trajectories."""
     from . import figures
     from .impact import simulate_impacts
+    from .runner import solve_options
 
     traced = simulate_impacts(
         scene.pair,
         np.array(picks.speeds()),
         trajectory=True,
         samples=scene.samples,
-        **run_options(scene),
+        **solve_options(scene),
     )
     figures.scene_figures(
         scene.pair,

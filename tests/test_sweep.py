@@ -16,6 +16,7 @@ import pytest
 
 from dynamics import columns, jkr, sweep
 from dynamics.results import BATCH_LEVEL, ImpactResult
+from dynamics.runner import solve_options
 from dynamics.scene import SceneError, parse_scene
 from dynamics.speeds import Speeds
 
@@ -113,7 +114,7 @@ def test_streamed_integration_matches_the_batch_and_stores_uniform_trajectories(
     sim = pq.read_table(tmp_path / "out" / "simulation.parquet")
     # one batch of every speed: its program chunks hold other neighbours than the sweep's chunks,
     # which moves the last bits of a vmapped solve (~1e-12 relative), never more than rounding
-    batch = simulate_impacts(s.pair, s.velocities, **sweep.run_options(s))
+    batch = simulate_impacts(s.pair, s.velocities, **solve_options(s))
     for f in fields(ImpactResult):
         if f.name not in BATCH_LEVEL:
             got, want = (
@@ -132,7 +133,7 @@ def test_streamed_integration_matches_the_batch_and_stores_uniform_trajectories(
     traj = pq.read_table(tmp_path / "out" / "trajectories.parquet")
     assert traj.num_rows == 1200 and traj.schema.field("alpha").type.list_size == 2 * s.samples
     one = simulate_impacts(
-        s.pair, s.velocities[700], trajectory=True, samples=s.samples, **sweep.run_options(s)
+        s.pair, s.velocities[700], trajectory=True, samples=s.samples, **solve_options(s)
     )
     t = traj.column("t")[700].values.to_numpy()
     np.testing.assert_allclose(t, one.trajectory[0].t[: t.size], rtol=1e-12)
