@@ -105,10 +105,14 @@ class Damping:
         return f"damping {self.model}, eta_n = {self.eta_n:g} {self.unit}"
 
 
+#: No damping (what None stands for).
+NONE = Damping()
+
+
 def as_damping(damping: Damping | None) -> Damping:
     """``damping`` (a :class:`Damping` or None) checked: None is no damping."""
     if damping is None:
-        return Damping()
+        return NONE
     if not isinstance(damping, Damping):
         raise check.InputError(
             f"damping = {damping!r} is not valid; give a Damping(model, eta_n) or None"

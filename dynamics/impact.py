@@ -25,12 +25,13 @@ import sys
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
-from . import branch, executor, jkr, program, regime, runtime
+from . import branch, executor, floats, jkr, program, regime, runtime
 from . import validation as check
 from .bodies import Pair
 from .damping import Damping, as_damping
@@ -187,24 +188,33 @@ def _simulate(
 
     # the pairs' facts once per distinct pair (a sweep of one pair has one), then per impact
     distinct = {id(p): p for p in pair_list}
-    if len(distinct) == 1:
-        which = np.zeros(v.size, dtype=np.intp)
-    else:
-        slot = {key: i for i, key in enumerate(distinct)}
-        which = np.array([slot[id(p)] for p in pair_list])
     facts = [_pair_facts(p, separation) for p in distinct.values()]
-    numbers = np.array([f[:-1] for f in facts])[which]  # R*, E*, m*, gamma, Ws, v_s, zeta
-    properties = numbers[:, :4]
-    Ws, v_stick, zeta = np.ascontiguousarray(numbers[:, 4:].T)  # fields of their own, not views
-    regimes = [f[-1] for f in facts]
-    R_eff, E_eff, m_eff, gamma = properties.T
+    if single:  # floats: the checks below take them with xp=floats (dynamics.floats)
+        R_eff, E_eff, m_eff, gamma, Ws, v_stick, zeta, regime_of = facts[0]
+        properties = np.array([facts[0][:4]])
+        regimes = [regime_of]
+        speed: float | np.ndarray = float(v[0])
+        xp: ModuleType = floats
+    else:
+        if len(distinct) == 1:
+            which = np.zeros(v.size, dtype=np.intp)
+        else:
+            slot = {key: i for i, key in enumerate(distinct)}
+            which = np.array([slot[id(p)] for p in pair_list])
+        numbers = np.array([f[:-1] for f in facts])[which]  # R*, E*, m*, gamma, Ws, v_s, zeta
+        properties = numbers[:, :4]
+        Ws, v_stick, zeta = np.ascontiguousarray(numbers[:, 4:].T)  # fields of their own, not views
+        R_eff, E_eff, m_eff, gamma = properties.T
+        regimes = [f[-1] for f in facts]
+        regime_of = np.array(regimes)[which] if len(regimes) > 1 else np.full(v.size, regimes[0])
+        speed, xp = v, np
     inputs = program.pack(
-        v.size,
+        len(pair_list),
         R_eff=R_eff,
         E_eff=E_eff,
         m_eff=m_eff,
         gamma=gamma,
-        v_impact=v,
+        v_impact=speed,
         gap=gap,
         eta_n=damping.eta_n,
     )
@@ -216,41 +226,39 @@ def _simulate(
     status = program.column(rows, "status")
     if status.any():  # one test for the common case
         _raise_for_status(status, v, properties, pair_list, settings, damping)
-    values = dict(zip(program.RESULTS, np.ascontiguousarray(rows[:, : len(program.RESULTS)].T)))
-    values.update(closed_form_beside(v, values, Ws, v_stick))
-    energy_error = np.abs(values["energy_drift"]) / np.maximum(values["kinetic_energy"], Ws)
-    unbalanced = ~(energy_error <= ENERGY_ERROR_LIMIT)  # NaN counts as lost
-    if unbalanced.any():
+    integrated = rows[:, : len(program.RESULTS)]
+    if single:  # floats (tolist: one conversion for the row)
+        values = dict(zip(program.RESULTS, integrated[0].tolist()))
+        values["steps"] = int(values["steps"])
+    else:
+        values = dict(zip(program.RESULTS, np.ascontiguousarray(integrated.T)))
+        values["steps"] = values["steps"].astype(np.int64)
+    values.update(closed_form_beside(speed, values, Ws, v_stick, xp))
+    energy_error = xp.abs(values["energy_drift"]) / xp.maximum(values["kinetic_energy"], Ws)
+    unbalanced = xp.logical_not(energy_error <= ENERGY_ERROR_LIMIT)  # NaN counts as lost
+    if xp.any(unbalanced):
         _raise_for(
-            unbalanced,
+            np.atleast_1d(unbalanced),
             v,
             pair_list,
             lambda i: (
                 f"the solver lost the energy balance: its integrated energy is off "
-                f"by {energy_error[i]:.2g} of the impact's energy max(KE, Ws) (valid: at most "
-                f"{ENERGY_ERROR_LIMIT:g}); tighten rtol/atol (now rtol = {settings.rtol:g}, "
-                f"atol = {settings.atol:g})"
+                f"by {np.atleast_1d(energy_error)[i]:.2g} of the impact's energy max(KE, Ws) "
+                f"(valid: at most {ENERGY_ERROR_LIMIT:g}); tighten rtol/atol (now "
+                f"rtol = {settings.rtol:g}, atol = {settings.atol:g})"
             ),
         )
     if "DMT" in regimes:
-        dmt = np.array(regimes)[which] == "DMT"
+        dmt = np.atleast_1d(regime_of) == "DMT"
         i = int(np.flatnonzero(dmt)[0])
         warnings.warn(
             f"{np.sum(dmt)} of {len(pair_list)} pairs are in the DMT regime (first: index {i}, "
-            f"zeta = {zeta[i]:.3g}), where the JKR model integrated here does not hold",
+            f"zeta = {np.atleast_1d(zeta)[i]:.3g}), where the JKR model integrated here does not "
+            "hold",
             regime.DMTRegimeWarning,
             stacklevel=3,
         )
-    values.update(
-        v_impact=v, stuck=values["stuck"] != 0.0, steps=values["steps"].astype(np.int64), zeta=zeta
-    )
-    if single:  # floats (tolist: one conversion a field)
-        values = {name: value.tolist()[0] for name, value in values.items()}
-        values["regime"] = regimes[0]
-    else:
-        values["regime"] = (
-            np.array(regimes)[which] if len(regimes) > 1 else np.full(v.size, regimes[0])
-        )
+    values.update(v_impact=speed, stuck=values["stuck"] != 0.0, zeta=zeta, regime=regime_of)
     result = ImpactResult(
         separation=separation, timing=timing, damping=damping.model, eta_n=damping.eta_n, **values
     )
@@ -261,7 +269,7 @@ def _simulate(
         ]
         traced = [
             _trajectory(result if single else result[i], dense[i], scales[i], properties[i, 2], gap)
-            for i in range(v.size)
+            for i in range(rows.shape[0])
         ]
         result = replace(result, trajectory=traced[0] if single else tuple(traced))
     return result
@@ -271,9 +279,10 @@ def _simulate(
     maxsize=4096
 )  # a pair is immutable; a sweep asks for the same facts at each call
 def _pair_facts(pair: Pair, separation: str) -> tuple:
-    """R*, E*, m*, gamma, Ws and v_s of the rule, the transition parameter zeta and the regime."""
+    """R*, E*, m*, gamma, Ws and v_s of the rule, the transition parameter zeta (floats) and the
+    regime."""
     c = jkr.jkr_constants(pair)
-    return (
+    numbers = (
         pair.R_eff,
         pair.E_eff,
         pair.m_eff,
@@ -281,26 +290,30 @@ def _pair_facts(pair: Pair, separation: str) -> tuple:
         c.work_of_separation(separation),
         c.sticking_velocity(separation),
         regime.transition_parameter(pair),
-        regime.regime(pair),
     )
+    return (*map(float, numbers), regime.regime(pair))  # floats: a single impact's fields
 
 
 def closed_form_beside(
-    v: np.ndarray, integrated: dict[str, np.ndarray], Ws: np.ndarray, v_stick: np.ndarray
+    v: np.ndarray | float,
+    integrated: dict[str, np.ndarray],
+    Ws: np.ndarray,
+    v_stick: np.ndarray,
+    xp=np,
 ) -> dict[str, np.ndarray]:
     """The closed form set beside integrated impacts at speeds ``v``, from their pairs' work of
     separation ``Ws`` and sticking velocity ``v_stick`` (JKR 1971; Thornton & Ning 1998): ``Ws``,
     ``v_stick``, ``e_n_closed`` = [1 − (v_s/v)²]^½ (8.122), ``de_n`` = e_n − e_n_closed and, for
     rebounds, ``dW`` = energy_loss − Ws; ``integrated`` holds the program's e_n, stuck and
-    energy_loss."""
-    e_n_closed = jkr.restitution_at(v, v_stick)
+    energy_loss; ``xp``: numpy for arrays, :mod:`dynamics.floats` for one impact's floats."""
+    e_n_closed = jkr.restitution_at(v, v_stick, xp)
     separated = integrated["stuck"] == 0.0
     return dict(
         Ws=Ws,
         v_stick=v_stick,
         e_n_closed=e_n_closed,
         de_n=integrated["e_n"] - e_n_closed,
-        dW=np.where(separated, integrated["energy_loss"] - Ws, 0.0),
+        dW=xp.where(separated, integrated["energy_loss"] - Ws, 0.0),
     )
 
 

@@ -334,16 +334,16 @@ def restitution(pair: Pair, v_impact: npt.ArrayLike, separation: str = "alpha_s"
     return restitution_at(v, sticking_velocity(pair, separation))
 
 
-def restitution_at(v: np.ndarray | float, v_stick: np.ndarray | float) -> np.ndarray:
+def restitution_at(v: np.ndarray | float, v_stick: np.ndarray | float, xp=np) -> np.ndarray:
     """e_n = [1 − (v_s/v)²]^½ (8.122) at speeds ``v`` for sticking velocities ``v_stick``
     (broadcast together), written as sqrt((v − v_s)/v)·sqrt((v + v_s)/v): v − v_s is exact near
     v_s (full accuracy there), nothing is squared (no overflow for any finite v), and v_s = 0 gives
-    exactly 1; 0 where v ≤ v_s."""
+    exactly 1; 0 where v ≤ v_s. ``xp``: numpy for arrays, :mod:`dynamics.floats` for floats."""
     above = v > v_stick
-    speed = np.where(above, v, 1.0)
+    speed = xp.where(above, v, 1.0)
     # (mathematically below 1; the roundings can reach 1 + 2e-16 for v ≫ v_s)
-    e_n = np.sqrt(np.where(above, v - v_stick, 0.0) / speed) * np.sqrt((speed + v_stick) / speed)
-    return np.where(above, np.minimum(e_n, 1.0), 0.0)
+    e_n = xp.sqrt(xp.where(above, v - v_stick, 0.0) / speed) * xp.sqrt((speed + v_stick) / speed)
+    return xp.where(above, xp.minimum(e_n, 1.0), 0.0)
 
 
 # --- quantities of impacts, vectorised: root finding and quadrature of the energy integral ---

@@ -160,6 +160,8 @@ def pack(n: int, **columns) -> np.ndarray:
             f"give exactly the inputs {INPUTS}; missing {sorted(set(INPUTS) - set(columns))}, "
             f"unknown {sorted(set(columns) - set(INPUTS))}"
         )
+    if n == 1 and all(type(columns[name]) is float for name in INPUTS):  # one impact's floats
+        return np.array([[columns[name] for name in INPUTS]])
     rows = np.empty((n, len(INPUTS)))
     for i, name in enumerate(INPUTS):
         rows[:, i] = columns[name]
