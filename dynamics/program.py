@@ -140,8 +140,12 @@ def impacts(x, settings: Settings):
     """:func:`outcome` over the rows of ``x``, shape (width, len(INPUTS)): a tuple of the
     (width, len(COLUMNS)) rows and, with ``settings.samples``, the (width, 3, 2·samples) samples."""
     from .integrator import over_batch
+    from .runtime import one_kernel
 
-    return over_batch(partial(outcome, settings=settings), x)
+    run = partial(over_batch, partial(outcome, settings=settings))
+    # one impact without dense output: the case where XLA:CPU's runtime costs most (one_kernel);
+    # a dense program has large buffers anyway, and wrapped it compiled 0.4 s slower (measured)
+    return one_kernel(run, x) if x.shape[0] == 1 and not settings.samples else run(x)
 
 
 @cache

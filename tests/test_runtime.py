@@ -24,6 +24,17 @@ def test_every_solver_loop_is_compiled_as_one_function(dopri8):
     assert loops > 0 and text.count("xla_cpu_small_call") == loops
 
 
+def test_a_single_impact_program_is_one_kernel(dopri8):
+    """runtime.one_kernel: the entry computation is one call, compiled as one function, and the
+    few operations that make its starting state, so that XLA:CPU has nothing to run concurrently
+    (its thread pool cost more than the work)."""
+    entry = dopri8.hlo_text().split("\nENTRY ")[1].split("\n}")[0]
+    operations = [line for line in entry.splitlines()[1:] if " = " in line]
+    calls = [op for op in operations if " call(" in op or " while(" in op]
+    assert len(calls) == 1 and "xla_cpu_small_call" in calls[0]
+    assert len(operations) <= 10, operations
+
+
 def test_the_option_is_added_and_every_other_option_kept():
     from jaxlib import xla_client
 
