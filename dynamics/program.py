@@ -138,14 +138,23 @@ def _representable(v, kinetic, sc: Scales):
 
 def impacts(x, settings: Settings):
     """:func:`outcome` over the rows of ``x``, shape (width, len(INPUTS)): a tuple of the
-    (width, len(COLUMNS)) rows and, with ``settings.samples``, the (width, 3, 2·samples) samples."""
+    (width, len(COLUMNS)) rows and, with ``settings.samples``, the (width, 3, 2·samples) samples
+    of (s, v, t̃), (width, 4, 2·samples) with W̃ when damped."""
     from .integrator import over_batch
     from .runtime import one_kernel
 
     run = partial(over_batch, partial(outcome, settings=settings))
-    # one impact without dense output: the case where XLA:CPU's runtime costs most (one_kernel);
-    # a dense program has large buffers anyway, and wrapped it compiled 0.4 s slower (measured)
-    return one_kernel(run, x) if x.shape[0] == 1 and not settings.samples else run(x)
+    if x.shape[0] > 1:  # (as one kernel a batch ran no faster, and compiled ~0.2 s slower)
+        return run(x)
+    # one impact: one kernel (runtime.one_kernel), which makes a call 2–3× cheaper and compiles
+    # no slower; its outputs, the row and the dense samples of the state (s, v, t̃[, W̃])
+    import jax
+
+    shapes = [jax.ShapeDtypeStruct((1, len(COLUMNS)), x.dtype)]
+    if settings.samples:
+        state = 3 if settings.damping == "none" else 4
+        shapes.append(jax.ShapeDtypeStruct((1, state, 2 * settings.samples), x.dtype))
+    return one_kernel(run, x, tuple(shapes))
 
 
 @cache

@@ -142,28 +142,28 @@ class Executable(NamedTuple):
         return "\n".join(module.to_string() for module in self.loaded.hlo_modules())
 
 
-def one_kernel(function, *args):
-    """``function(*args)`` traced as the body of a while loop that runs exactly once, so that the
-    compiled program is one kernel (the small-loop option compiles the loop into one function).
+def one_kernel(function, x, shapes):
+    """``function(x)``, which returns arrays of ``shapes`` (a pytree of ``jax.ShapeDtypeStruct``),
+    traced as the body of a while loop that runs exactly once, so that the compiled program is one
+    kernel (the small-loop option compiles the loop into one function).
 
     Why: XLA:CPU runs a program's top-level operations as a graph on its thread pool unless every
     buffer they use is at most 512 bytes (``ThunkExecutor``'s threshold, not an option). Dopri8's
     Runge–Kutta matrix, 14 × 14 floats, is such a buffer, so the ~46 small operations around the
     solver loops ran concurrently, and waking the pool's threads cost more than the work: a
     single-impact call took ~145 µs on two free cores and ~57 µs pinned to one. As one kernel
-    there is nothing to run concurrently: ~47 µs either way (measured, docs/performance.md).
+    there is nothing to run concurrently: ~47 µs either way (measured, docs/numerics.md).
 
     The loop's predicate starts behind an optimization barrier, so that XLA cannot see that the
-    loop runs once and inline its body again."""
+    loop runs once and inline its body again. (``shapes`` is given, not found by
+    ``jax.eval_shape``: that would trace ``function`` a second time, ~0.4 s.)"""
     jax = jax_module()
     import jax.numpy as jnp
 
-    zeros = jax.tree.map(lambda s: jnp.zeros(s.shape, s.dtype), jax.eval_shape(function, *args))
+    zeros = jax.tree.map(lambda s: jnp.zeros(s.shape, s.dtype), shapes)
     done = jax.lax.optimization_barrier(jnp.zeros((), dtype=bool))
     _, out = jax.lax.while_loop(
-        lambda carry: ~carry[0],
-        lambda _: (jnp.ones((), dtype=bool), function(*args)),
-        (done, zeros),
+        lambda carry: ~carry[0], lambda _: (jnp.ones((), dtype=bool), function(x)), (done, zeros)
     )
     return out
 
