@@ -322,6 +322,8 @@ def test_a_result_that_lost_the_energy_balance_is_an_error_not_a_result(silica_p
     v = jkr.sticking_velocity(silica_pair) * np.geomspace(0.2, 0.9, 12)
     with pytest.raises(IntegrationError, match="energy balance"):
         simulate_impacts(silica_pair, v, solver="Dopri5", rtol=1e-3, atol=1e-3)
+    with pytest.raises(IntegrationError, match=r"1 of 1 impacts failed .* energy balance"):
+        simulate_impact(silica_pair, v[2], solver="Dopri5", rtol=1e-3, atol=1e-3)  # floats' path
     r = simulate_impacts(silica_pair, v, solver="Dopri5", rtol=1e-6, atol=1e-6)
     assert np.all(r.stuck)
     assert (
