@@ -137,7 +137,8 @@ def run_latency(out: str | Path, rounds: int = ROUNDS) -> str:
                 if argv[1:2] == ["-c"] and argv[2] == _API:
                     # programs compiled in the call: 0 on a warm cache
                     compiled[label] = printed.strip()
-        single = float(_timed([py, "-c", _SINGLE], warm)[1])
+        # the median of 2000 calls in a fresh process, best of the rounds like every other row
+        single = min(float(_timed([py, "-c", _SINGLE], warm)[1]) for _ in range(rounds))
     floor = best[rows[0][0]]
     lines = [
         "| what the user does | wall [s] | / floor | programs compiled |",
@@ -149,7 +150,8 @@ def run_latency(out: str | Path, rounds: int = ROUNDS) -> str:
     ]
     lines += [
         "",
-        "`simulate_impact` with default arguments, warm, median of 2000 calls: "
+        "`simulate_impact` with default arguments, warm, median of 2000 calls (best of "
+        f"{rounds} processes): "
         f"{1e6 * single:.0f} µs",
         "",
     ]
