@@ -13,8 +13,8 @@ This is the only module that brings JAX in for a simulation, and it owns three t
   chunks of 512. So a sweep of 5 speeds after one of 4 compiles nothing, and neither does one of
   10⁶ after one of 40. The width-one program is also the cheapest to build (no ``vmap`` to trace:
   ~2.3 s to trace and compile Dopri8 here, against ~4.7 s at width 16), and a call of it takes
-  0.1–0.3 ms, so a short batch is cheaper one by one than through a wide program it would have to
-  compile first.
+  ~0.05 ms (~0.27 ms with dense output: it is one kernel, :func:`dynamics.runtime.one_kernel`), so
+  a short batch is cheaper one by one than through a wide program it would have to compile first.
 * **The program cache** (:mod:`dynamics.cache`): a compiled program is read from disk when a valid
   entry exists and stored after it is compiled, each entry checked on load by a canary impact.
 """

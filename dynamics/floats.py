@@ -13,9 +13,8 @@ return NaN if either argument is NaN (Python's ``max`` and ``min`` depend on the
 from __future__ import annotations
 
 import math
-from builtins import abs  # noqa: A004 (numpy's name: np.abs)
 
-__all__ = ["abs", "any", "logical_not", "maximum", "minimum", "sqrt", "where"]
+abs = math.fabs  # noqa: A001 (numpy's name; fabs, like np.abs, clears the sign of -0.0 and NaN)
 
 
 def sqrt(x: float) -> float:

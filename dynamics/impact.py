@@ -123,7 +123,9 @@ def simulate_impacts(
     damping: Damping | None = None,
     client: Client | None = None,
 ) -> ImpactResult:
-    """Many impacts in one compiled, vectorised call; same numbers as :func:`simulate_impact`.
+    """Many impacts in one compiled, vectorised call; the numbers of :func:`simulate_impact`
+    (bit for bit up to ``executor.ONE_BY_ONE`` impacts, which run one a call through its program;
+    to the solver's tolerance beyond, where a vectorised program rounds differently).
 
     ``pairs`` is one pair or a sequence; ``v_impact`` a 1-D array of speeds [m/s]. One pair with
     many speeds, many pairs at one speed, or equal-length sequences of both. Other arguments as
@@ -234,27 +236,27 @@ def _simulate(
         values = dict(zip(program.RESULTS, np.ascontiguousarray(integrated.T)))
         values["steps"] = values["steps"].astype(np.int64)
     values.update(closed_form_beside(speed, values, Ws, v_stick, xp))
+    # (KE > 0: a speed whose kinetic energy is not a normal float was refused above)
     energy_error = xp.abs(values["energy_drift"]) / xp.maximum(values["kinetic_energy"], Ws)
-    unbalanced = xp.logical_not(energy_error <= ENERGY_ERROR_LIMIT)  # NaN counts as lost
-    if xp.any(unbalanced):
+    if xp.any(xp.logical_not(energy_error <= ENERGY_ERROR_LIMIT)):  # NaN counts as lost
+        errors = np.atleast_1d(energy_error)  # (arrays from here on: this is the error path)
         _raise_for(
-            np.atleast_1d(unbalanced),
+            ~(errors <= ENERGY_ERROR_LIMIT),
             v,
             pair_list,
             lambda i: (
                 f"the solver lost the energy balance: its integrated energy is off "
-                f"by {np.atleast_1d(energy_error)[i]:.2g} of the impact's energy max(KE, Ws) "
+                f"by {errors[i]:.2g} of the impact's energy max(KE, Ws) "
                 f"(valid: at most {ENERGY_ERROR_LIMIT:g}); tighten rtol/atol (now "
                 f"rtol = {settings.rtol:g}, atol = {settings.atol:g})"
             ),
         )
     if "DMT" in regimes:
-        dmt = np.atleast_1d(regime_of) == "DMT"
+        dmt, zetas = np.atleast_1d(regime_of) == "DMT", np.atleast_1d(zeta)
         i = int(np.flatnonzero(dmt)[0])
         warnings.warn(
             f"{np.sum(dmt)} of {len(pair_list)} pairs are in the DMT regime (first: index {i}, "
-            f"zeta = {np.atleast_1d(zeta)[i]:.3g}), where the JKR model integrated here does not "
-            "hold",
+            f"zeta = {zetas[i]:.3g}), where the JKR model integrated here does not hold",
             regime.DMTRegimeWarning,
             stacklevel=3,
         )
@@ -296,11 +298,11 @@ def _pair_facts(pair: Pair, separation: str) -> tuple:
 
 def closed_form_beside(
     v: np.ndarray | float,
-    integrated: dict[str, np.ndarray],
-    Ws: np.ndarray,
-    v_stick: np.ndarray,
-    xp=np,
-) -> dict[str, np.ndarray]:
+    integrated: dict,
+    Ws: np.ndarray | float,
+    v_stick: np.ndarray | float,
+    xp: ModuleType = np,
+) -> dict:
     """The closed form set beside integrated impacts at speeds ``v``, from their pairs' work of
     separation ``Ws`` and sticking velocity ``v_stick`` (JKR 1971; Thornton & Ning 1998): ``Ws``,
     ``v_stick``, ``e_n_closed`` = [1 − (v_s/v)²]^½ (8.122), ``de_n`` = e_n − e_n_closed and, for

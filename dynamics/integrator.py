@@ -286,9 +286,15 @@ def _locate(y_base, system: _System, residual, rate, settings: Settings, lower, 
     return end.h, end.y, located
 
 
-def _state(s, v, packed: bool, damped: bool = False):
-    """The state (s, v, t̃) at t̃ = 0 (and W̃ = 0 if ``damped``): one array if ``packed``, else a
-    tuple of scalars.
+def state_size(damping: str) -> int:
+    """The components of the contact state of a program with the damping model ``damping``:
+    (s, v, t̃), and W̃ when damped (:func:`_state`)."""
+    return 3 if damping == "none" else 4
+
+
+def _state(s, v, packed: bool, size: int = 3):
+    """The state (s, v, t̃) at t̃ = 0, and W̃ = 0 if its ``size`` (:func:`state_size`) is 4: one
+    array if ``packed``, else a tuple of scalars.
 
     The layout is only a matter of speed on the CPU, measured both ways (the two round
     differently, ~1e-15 in a state, so each width has one layout): for one impact the array
@@ -297,7 +303,7 @@ def _state(s, v, packed: bool, damped: bool = False):
     ~60 µs); under vmap the tuple keeps each component a contiguous vector over the batch, and the
     array's (batch, 3) layout made batches 2x slower."""
     t = jnp.zeros_like(v)
-    parts = (s, v, t, t) if damped else (s, v, t)
+    parts = (s, v, t, t)[:size]
     return jnp.stack(parts) if packed else parts
 
 
@@ -347,7 +353,7 @@ def contact(
         hidden_turns = settings.separation == "pull_off"
     system = _system(kappa, beta, settings)
     damped = settings.damping != "none"
-    y0 = _state(branch.point("contact", kappa), v0, packed, damped)
+    y0 = _state(branch.point("contact", kappa), v0, packed, state_size(settings.damping))
     force_rate = system.velocity_rate
     velocity = lambda y: y[1]
     settled = _settling(kappa, s_sep) if damped else (lambda y: jnp.zeros((), bool))

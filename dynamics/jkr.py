@@ -17,6 +17,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 from functools import lru_cache, wraps
+from types import ModuleType
 from typing import TYPE_CHECKING, TypeVar, overload
 
 import numpy as np
@@ -331,10 +332,12 @@ def restitution(pair: Pair, v_impact: npt.ArrayLike, separation: str = "alpha_s"
     """Closed-form coefficient of restitution e_n = [1 − (v_s/v_ni)²]^½ (8.122); 0 if v_ni ≤ v_s.
     ``v_impact``: a speed ≥ 0 or an array of them [m/s]."""
     v = check.real_array("v_impact", v_impact, low=0.0, low_open=False, allow_inf=False)
-    return restitution_at(v, sticking_velocity(pair, separation))
+    return np.asarray(restitution_at(v, sticking_velocity(pair, separation)))
 
 
-def restitution_at(v: np.ndarray | float, v_stick: np.ndarray | float, xp=np) -> np.ndarray:
+def restitution_at(
+    v: np.ndarray | float, v_stick: np.ndarray | float, xp: ModuleType = np
+) -> np.ndarray | float:
     """e_n = [1 − (v_s/v)²]^½ (8.122) at speeds ``v`` for sticking velocities ``v_stick``
     (broadcast together), written as sqrt((v − v_s)/v)·sqrt((v + v_s)/v): v − v_s is exact near
     v_s (full accuracy there), nothing is squared (no overflow for any finite v), and v_s = 0 gives

@@ -138,23 +138,22 @@ def _representable(v, kinetic, sc: Scales):
 
 def impacts(x, settings: Settings):
     """:func:`outcome` over the rows of ``x``, shape (width, len(INPUTS)): a tuple of the
-    (width, len(COLUMNS)) rows and, with ``settings.samples``, the (width, 3, 2·samples) samples
-    of (s, v, t̃), (width, 4, 2·samples) with W̃ when damped."""
-    from .integrator import over_batch
-    from .runtime import one_kernel
+    (width, len(COLUMNS)) rows and, with ``settings.samples``, the (width, n, 2·samples) samples
+    of the n components of the contact state (integrator.state_size)."""
+    from . import runtime
+    from .integrator import over_batch, state_size
 
     run = partial(over_batch, partial(outcome, settings=settings))
-    if x.shape[0] > 1:  # (as one kernel a batch ran no faster, and compiled ~0.2 s slower)
-        return run(x)
-    # one impact: one kernel (runtime.one_kernel), which makes a call 2–3× cheaper and compiles
-    # no slower; its outputs, the row and the dense samples of the state (s, v, t̃[, W̃])
+    if x.shape[0] > 1 or not runtime.one_kernel_helps():
+        return run(x)  # (as one kernel a batch ran no faster, and compiled ~0.2 s slower)
+    # one impact: one kernel (runtime.one_kernel), 2–3× cheaper a call, and no slower to compile
     import jax
 
     shapes = [jax.ShapeDtypeStruct((1, len(COLUMNS)), x.dtype)]
     if settings.samples:
-        state = 3 if settings.damping == "none" else 4
-        shapes.append(jax.ShapeDtypeStruct((1, state, 2 * settings.samples), x.dtype))
-    return one_kernel(run, x, tuple(shapes))
+        n = state_size(settings.damping)
+        shapes.append(jax.ShapeDtypeStruct((1, n, 2 * settings.samples), x.dtype))
+    return runtime.one_kernel(run, x, tuple(shapes))
 
 
 @cache

@@ -144,8 +144,8 @@ class Executable(NamedTuple):
 
 def one_kernel(function, x, shapes):
     """``function(x)``, which returns arrays of ``shapes`` (a pytree of ``jax.ShapeDtypeStruct``),
-    traced as the body of a while loop that runs exactly once, so that the compiled program is one
-    kernel (the small-loop option compiles the loop into one function).
+    traced as the body of a while loop that runs exactly once, so that on this module's CPU client
+    the compiled program is one kernel (the small-loop option compiles the loop into one function).
 
     Why: XLA:CPU runs a program's top-level operations as a graph on its thread pool unless every
     buffer they use is at most 512 bytes (``ThunkExecutor``'s threshold, not an option). Dopri8's
@@ -154,18 +154,25 @@ def one_kernel(function, x, shapes):
     single-impact call took ~145 µs on two free cores and ~57 µs pinned to one. As one kernel
     there is nothing to run concurrently: ~47 µs either way (measured, docs/numerics.md).
 
-    The loop's predicate starts behind an optimization barrier, so that XLA cannot see that the
-    loop runs once and inline its body again. (``shapes`` is given, not found by
-    ``jax.eval_shape``: that would trace ``function`` a second time, ~0.4 s.)"""
+    The loop runs on a Boolean, not a counter, and XLA (jaxlib 0.10) keeps it; the tests check
+    that the compiled program stays one kernel. ``shapes`` is given, not found by
+    ``jax.eval_shape``, which would trace ``function`` a second time (~0.4 s)."""
     jax = jax_module()
     import jax.numpy as jnp
 
     zeros = jax.tree.map(lambda s: jnp.zeros(s.shape, s.dtype), shapes)
-    done = jax.lax.optimization_barrier(jnp.zeros((), dtype=bool))
     _, out = jax.lax.while_loop(
-        lambda carry: ~carry[0], lambda _: (jnp.ones((), dtype=bool), function(x)), (done, zeros)
+        lambda carry: ~carry[0],
+        lambda _: (jnp.ones((), dtype=bool), function(x)),
+        (jnp.zeros((), dtype=bool), zeros),
     )
     return out
+
+
+def one_kernel_helps() -> bool:
+    """Whether :func:`one_kernel` is worth it here: on this module's own CPU client (the thread
+    pool it avoids is XLA:CPU's; a GPU's programs are left as they are)."""
+    return target().settings["client"] == "own-cpu"
 
 
 def compile_program(function, shapes: Sequence[tuple[int, ...]], **static) -> Executable:

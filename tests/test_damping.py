@@ -70,27 +70,26 @@ def test_damping_must_be_a_damping(silica_pair):
 
 @pytest.mark.parametrize("rule", jkr.SEPARATION_RULES)
 @pytest.mark.parametrize("model", DAMPED)
-def test_zero_damping_is_the_elastic_impact_bit_for_bit_to_the_last_rounding(
-    silica_pair, model, rule
-):
+def test_zero_damping_is_the_elastic_impact(silica_pair, model, rule):
+    """With eta_n = 0 every integrated number is the elastic program's, bit for bit, and the two
+    computed from the end state after the solve (alpha_end, energy_residual) to their last few
+    roundings: batches of up to 32 impacts run one a call through the width-one program, which is
+    one compiled kernel (runtime.one_kernel), and where the damped program adds its zero damping
+    terms the compiler fuses multiply-adds (FMA) differently. Built without FMA
+    (XLA_FLAGS=--xla_cpu_max_isa=SSE4_2) those two are bit for bit equal as well."""
     v = jkr.sticking_velocity(silica_pair, rule) * np.array([0.5, 0.999, 1.001, 3.0, 100.0])
     elastic = simulate_impacts(silica_pair, v, separation=rule)
     damped = simulate_impacts(silica_pair, v, separation=rule, damping=Damping(model, 0.0))
     for name in RESULT_FIELDS:
         if name != "alpha_end":
             assert np.array_equal(getattr(damped, name), getattr(elastic, name)), name
-    # Two numbers computed from the same end state after the solve may differ in their last
-    # rounding: a single impact's program is one compiled kernel (runtime.one_kernel), and where the
-    # damped program adds its (zero) damping terms the compiler fuses multiply-adds (FMA)
-    # differently; built without FMA (XLA_FLAGS=--xla_cpu_max_isa=SSE4_2) they are bit for bit
-    # equal too. So: equal to the rounding of the terms they are computed from.
-    eps = np.finfo(float).eps
-    terms = np.abs(elastic.alpha_max) + np.abs(elastic.alpha_end)  # alpha_end = alpha0·s(s³ − 2κ)
-    assert np.all(np.abs(damped.alpha_end - elastic.alpha_end) <= 4 * eps * terms)
-    energy = np.maximum(
-        elastic.kinetic_energy, elastic.Ws
-    )  # residual = loss − W_branch − W_damping
-    assert np.all(np.abs(damped.energy_residual - elastic.energy_residual) <= 4 * eps * energy)
+    eps = np.finfo(float).eps  # measured: 1.5 eps·|alpha_end| (2 ulp), 0.28 eps·max(KE, Ws)
+    assert np.all(
+        np.abs(damped.alpha_end - elastic.alpha_end) <= 4 * eps * np.abs(elastic.alpha_end)
+    )
+    # residual = loss − W_branch − W_damping: differences of numbers of order max(KE, Ws)
+    energy = np.maximum(elastic.kinetic_energy, elastic.Ws)
+    assert np.all(np.abs(damped.energy_residual - elastic.energy_residual) <= eps * energy)
     assert np.all(damped.W_damping == 0.0) and np.all(elastic.W_damping == 0.0)
 
 

@@ -8,7 +8,7 @@ import itertools
 import numpy as np
 import pytest
 
-from dynamics import jkr, runtime
+from dynamics import executor, jkr, program, runtime
 from dynamics.bodies import Material, Pair, Sphere, Wall
 from dynamics.impact import IntegrationError, simulate_impact, simulate_impacts
 from dynamics.regime import DMTRegimeWarning
@@ -98,21 +98,37 @@ def test_contact_time_matches_quadrature(silica_pair, wall_pair):
 
 
 def test_batch_gives_the_same_numbers_as_single_runs(silica_pair):
-    """A batch and single impacts with the same solver settings."""
+    """A short batch runs one impact a call through the single impact's program: every field the
+    same, bit for bit (the closed form beside it too, computed on arrays there and on floats
+    here)."""
     v = jkr.sticking_velocity(silica_pair) * np.array([0.7, 1.2, 4.0, 90.0])
-    batch = simulate_impacts(silica_pair, v, solver="Dopri8")
+    assert v.size <= executor.ONE_BY_ONE
+    batch = simulate_impacts(silica_pair, v)
     for i, x in enumerate(v):
-        single = simulate_impact(silica_pair, x, solver="Dopri8")
-        # vectorised code may round differently (fused operations): equal to rounding, not bitwise
+        single = simulate_impact(silica_pair, x)
+        for name in program.RESULTS + ("Ws", "v_stick", "e_n_closed", "de_n", "dW", "zeta"):
+            got, want = getattr(single, name), getattr(batch, name)[i]
+            assert got == want or (np.isinf(got) and np.isinf(want)), name
+
+
+def test_a_long_batch_agrees_with_single_runs_to_the_tolerance(silica_pair):
+    """A batch longer than executor.ONE_BY_ONE runs the vectorised program, which rounds
+    differently (fused operations), so a solve may take a step more or less: the numbers agree to
+    the tolerance of the default setting (rtol 1e-12; measured: 2.4e-13 in e_n, 4.6e-13·KE in the
+    energies), not bitwise."""
+    v = jkr.sticking_velocity(silica_pair) * np.geomspace(0.3, 300, executor.ONE_BY_ONE + 8)
+    batch = simulate_impacts(silica_pair, v)
+    for i in range(0, v.size, 3):
+        single = simulate_impact(silica_pair, v[i])
         for name in ("e_n", "contact_time", "alpha_max", "force_max", "a_max"):
             assert getattr(single, name) == pytest.approx(
                 getattr(batch, name)[i], rel=1e-12, abs=1e-300
             ), name
         for name in ("energy_loss", "energy_drift"):  # differences of O(KE) numbers
             assert getattr(single, name) == pytest.approx(
-                getattr(batch, name)[i], abs=1e-13 * single.kinetic_energy
+                getattr(batch, name)[i], abs=1e-12 * single.kinetic_energy
             ), name
-        assert single.stuck == batch.stuck[i] and single.steps == batch.steps[i]
+        assert single.stuck == batch.stuck[i] and abs(single.steps - batch.steps[i]) <= 1
 
 
 def test_many_pairs_in_one_batch(silica_pair, wall_pair):

@@ -1,6 +1,8 @@
 """dynamics.runtime: the programs compile with every solver loop as one function, on a client of
 their own that runs calls inline, and a serialized program is the same program."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -24,15 +26,28 @@ def test_every_solver_loop_is_compiled_as_one_function(dopri8):
     assert loops > 0 and text.count("xla_cpu_small_call") == loops
 
 
-def test_a_single_impact_program_is_one_kernel(dopri8):
+#: Entry operations that only hand over or make the loop's starting state (zeros: a fusion each).
+_PLUMBING = {"parameter", "constant", "copy", "tuple", "get-tuple-element", "bitcast", "fusion"}
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [Settings(), Settings(samples=20, damping="velocity")],
+    ids=["plain", "dense-damped"],
+)
+def test_a_single_impact_program_is_one_kernel(settings):
     """runtime.one_kernel: the entry computation is one call, compiled as one function, and the
     few operations that make its starting state, so that XLA:CPU has nothing to run concurrently
-    (its thread pool cost more than the work)."""
-    entry = dopri8.hlo_text().split("\nENTRY ")[1].split("\n}")[0]
-    operations = [line for line in entry.splitlines()[1:] if " = " in line]
-    calls = [op for op in operations if " call(" in op or " while(" in op]
-    assert len(calls) == 1 and "xla_cpu_small_call" in calls[0]
-    assert len(operations) <= 10, operations
+    (its thread pool cost more than the work); with or without dense output and damping."""
+    compiled = runtime.compile_program(
+        program.jitted(), [(1, len(program.INPUTS))], settings=settings
+    )
+    entry = compiled.hlo_text().split("\nENTRY ")[1].split("\n}")[0]
+    operations = [line.split(" = ", 1)[1] for line in entry.splitlines()[1:] if " = " in line]
+    kinds = [re.search(r"\s([a-z][\w-]*)\(", op).group(1) for op in operations]
+    work = [op for op, kind in zip(operations, kinds) if kind not in _PLUMBING]
+    assert len(work) == 1 and " call(" in work[0] and "xla_cpu_small_call" in work[0], work
+    assert kinds.count("fusion") <= 2  # the zeros of the loop's outputs
 
 
 def test_the_option_is_added_and_every_other_option_kept():
