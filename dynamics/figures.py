@@ -234,10 +234,12 @@ def _save(fig: Figure, path: Path) -> None:
 SCENE_FIGURES = ("force_approach.png", "restitution.png", "time_history.png", "energy.png")
 
 
-def shares(count: int) -> list[tuple[str, ...]]:
-    """SCENE_FIGURES in ``count`` shares of about equal drawing time (for that many painters,
-    dynamics.painter): the force and time-history figures take ~1.5× the others (measured)."""
-    order = ("time_history.png", "force_approach.png", "restitution.png", "energy.png")
+def shares(count: int, names: Sequence[str] = SCENE_FIGURES) -> list[tuple[str, ...]]:
+    """The figures ``names`` (of SCENE_FIGURES) in ``count`` shares of about equal drawing time,
+    for that many processes (dynamics.painter): the force and time-history figures take ~1.5× the
+    others (measured), so they go to different shares first."""
+    by_cost = ("time_history.png", "force_approach.png", "restitution.png", "energy.png")
+    order = tuple(name for name in by_cost if name in names)
     return [order[i::count] for i in range(count) if order[i::count]]
 
 

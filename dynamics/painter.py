@@ -5,6 +5,14 @@ warm default run. A painter started at the beginning of the run imports matplotl
 computes, on another core, and the run hands it the figures' data at the end. It is a plain
 interpreter running :func:`serve` (multiprocessing would import the caller's main module again).
 
+Once the data is there the run only waits, so the painter shares the figures out between the
+cores it may use: it forks a copy of itself for each share but its own (a fork of a process that
+has imported matplotlib costs ~ms, where a second painter started beside the run had to import it
+too, and made the run slower on two cores). The copies draw at the same time, and the painter
+answers once all have. It forks only where that is safe, on Linux with a single thread (BLAS
+libraries start worker threads at numpy's import unless told not to: the painter is started with
+one BLAS thread); elsewhere it draws every figure itself.
+
 The protocol is one pickle each way: the arguments of :func:`dynamics.figures.scene_figures` on
 stdin, then the list of file names (or the exception) on stdout. A painter that cannot start,
 dies, hangs or answers nonsense costs nothing but time: the figures are then drawn in the calling
@@ -13,23 +21,25 @@ process. Figures go into the run's staging folder, so a painter killed halfway l
 
 from __future__ import annotations
 
+import os
 import pickle
+import signal
 import subprocess
 import sys
 import threading
 
 #: Seconds the figures may take in the painter before they are drawn in the caller instead.
 TIMEOUT = 300
+#: The painter's environment on top of the caller's: BLAS libraries without worker threads (the
+#: painter needs none, and a process with threads must not fork).
+_ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 def start() -> list[Painter]:
-    """Painters for one scene run: two where the machine has the cores for them to draw at the
-    same time (each draws a share of the figures, dynamics.figures.shares), else one; none where
-    no process can be started."""
-    import os
-
-    count = 2 if (os.cpu_count() or 1) >= 4 else 1
-    return [p for p in (Painter.start() for _ in range(count)) if p is not None]
+    """The painter of one scene run, as a list (the run takes any number): none where no process
+    can be started. One is enough: it draws on every core it may use (see the module docstring)."""
+    p = Painter.start()
+    return [] if p is None else [p]
 
 
 def close_all(painters) -> None:
@@ -56,6 +66,8 @@ class Painter:
                     stdin=subprocess.PIPE,
                     stdout=subprocess.PIPE,
                     stderr=subprocess.DEVNULL,
+                    env=dict(os.environ, **_ONE_THREAD),
+                    process_group=0,  # its own group: close() ends its copies with it
                 )
             )
         except OSError:
@@ -90,10 +102,14 @@ class Painter:
         return answer if isinstance(answer, list) else None
 
     def close(self) -> None:
-        """End the painter if it still runs, close its pipes and reap it."""
+        """End the painter and the copies it forked if they still run, close its pipes and reap
+        it."""
         process = self.process
-        if process.poll() is None:
-            process.kill()
+        if process.returncode is None:  # not reaped yet, so its pid and group are still its own
+            try:
+                os.killpg(process.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
         for pipe in (process.stdin, process.stdout):
             if pipe is not None and not pipe.closed:
                 pipe.close()
@@ -118,7 +134,6 @@ def _write(pipe, payload: bytes) -> None:
 def _read(process: subprocess.Popen, timeout: float) -> bytes:
     """All of ``process``'s stdout, up to its end; ``TimeoutError`` if it says nothing for
     ``timeout`` seconds."""
-    import os
     import selectors
 
     stdout = process.stdout
@@ -140,9 +155,8 @@ def serve() -> None:
     and the mathtext parser), while the parent computes; then read the job, draw, answer, and
     exit without the interpreter's teardown (nothing of it is needed once the answer is out)."""
     import io
-    import os
 
-    from .figures import scene_figures, warm_up
+    from .figures import warm_up
 
     warm_up(io.BytesIO())
     job = sys.stdin.buffer.read()
@@ -150,9 +164,90 @@ def serve() -> None:
         os._exit(0)
     answer: list[str] | Exception
     try:
-        answer = scene_figures(*pickle.loads(job))
+        *arguments, names = pickle.loads(job)
+        answer = draw(tuple(arguments), tuple(names), _cores())
     except Exception as exc:  # handed to the parent, which raises it
         answer = exc
     sys.stdout.buffer.write(pickle.dumps(answer))
     sys.stdout.buffer.flush()
     os._exit(0)
+
+
+def draw(arguments: tuple, names: tuple[str, ...], cores: int) -> list[str]:
+    """The figures ``names`` of :func:`dynamics.figures.scene_figures` (``arguments``: the others),
+    shared out between ``cores`` processes: this one and a fork of it for each other share. Returns
+    the names once every copy has drawn its share; a share whose copy failed to start or died is
+    drawn here, and an exception raised in a copy is raised here."""
+    from .figures import shares
+
+    mine, *others = shares(max(1, min(cores, len(names))), names)
+    copies = [(share, _fork(arguments, share)) for share in others]
+    try:
+        _draw_share(arguments, mine)
+    finally:  # every copy is done before the answer: the run then commits the folder
+        answers = [(share, _answer_of(copy)) for share, copy in copies]
+    for share, answer in answers:
+        if isinstance(answer, Exception):
+            raise answer
+        if answer is None:
+            _draw_share(arguments, share)
+    return list(names)
+
+
+def _draw_share(arguments: tuple, share: tuple[str, ...]) -> list[str]:
+    """:func:`dynamics.figures.scene_figures` of ``arguments`` for the figures ``share``."""
+    from .figures import scene_figures
+
+    pair, result, representatives, separation, folder = arguments
+    return scene_figures(pair, result, representatives, separation, folder, share)
+
+
+def _cores() -> int:
+    """How many processes may draw at once: the cores this process may use, where forking is safe
+    (Linux, and no thread but this one: a fork keeps only the calling thread); else one."""
+    if not sys.platform.startswith("linux") or len(os.listdir("/proc/self/task")) != 1:
+        return 1
+    return len(os.sched_getaffinity(0))
+
+
+def _fork(arguments: tuple, share: tuple[str, ...]) -> tuple[int, int] | None:
+    """A copy of this process that draws ``share`` and writes its answer (the names, or the
+    exception) into a pipe: (its pid, the pipe's read end), or None if it could not start."""
+    read, write = os.pipe()
+    try:
+        pid = os.fork()
+    except OSError:
+        os.close(read)
+        os.close(write)
+        return None
+    if pid == 0:  # the copy: off the parent's answer pipe, so that the run reads to its end
+        try:
+            os.close(read)
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            answer: list[str] | Exception = _draw_share(arguments, share)
+        except Exception as exc:
+            answer = exc
+        finally:
+            try:
+                with os.fdopen(write, "wb") as pipe:
+                    pipe.write(pickle.dumps(answer))
+            finally:
+                os._exit(0)
+    os.close(write)
+    return pid, read
+
+
+def _answer_of(copy: tuple[int, int] | None) -> list[str] | Exception | None:
+    """What a copy from :func:`_fork` answered, once it has ended; None if it did not start or
+    answered nothing (it died)."""
+    if copy is None:
+        return None
+    pid, read = copy
+    with os.fdopen(read, "rb") as pipe:
+        payload = pipe.read()
+    os.waitpid(pid, 0)
+    try:
+        answer = pickle.loads(payload)
+    except Exception:
+        return None
+    return answer if isinstance(answer, (list, Exception)) else None

@@ -1,5 +1,10 @@
 """The painter processes that draw a scene run's figures (dynamics.painter): the figures shared out
-between them, each written once, and every figure written whatever happens to a painter."""
+between them and the painter's forked copies, each written once, and every figure written whatever
+happens to a painter or a copy."""
+
+import pickle
+import subprocess
+import sys
 
 import pytest
 
@@ -19,16 +24,117 @@ def pngs(folder):
     return sorted(p.name for p in folder.iterdir() if p.suffix == ".png")
 
 
+@pytest.mark.parametrize("names", [figures.SCENE_FIGURES, figures.SCENE_FIGURES[1:3]])
 @pytest.mark.parametrize("count", [1, 2, 3, 4, 5])
-def test_shares_split_the_figures_between_painters_once_each(count):
-    """Every scene figure is in exactly one share, and no share is empty."""
-    shares = figures.shares(count)
-    assert len(shares) == min(count, len(figures.SCENE_FIGURES)) and all(shares)
-    assert sorted(sum(shares, ())) == sorted(figures.SCENE_FIGURES)
+def test_shares_split_the_figures_once_each(count, names):
+    """Every figure asked for is in exactly one share, and no share is empty."""
+    shares = figures.shares(count, names)
+    assert len(shares) == min(count, len(names)) and all(shares)
+    assert sorted(sum(shares, ())) == sorted(names)
+
+
+class _Recorder:
+    """Stands in for a painter: keeps the job it is sent and declines it (the run draws)."""
+
+    job: tuple = ()
+
+    def send(self, job):
+        self.job = job
+        return False
+
+    def close(self):
+        pass
+
+
+@pytest.fixture(scope="module")
+def job(tmp_path_factory):
+    """The figure job of a short scene run, as the run hands it to a painter (its folder left
+    out)."""
+    recorder = _Recorder()
+    run_scene(
+        parse_scene(SCENE),
+        tmp_path_factory.mktemp("run") / "out",
+        progress=False,
+        painters=[recorder],  # type: ignore[list-item]
+    )
+    *arguments, _folder, _names = recorder.job
+    return tuple(arguments)
+
+
+#: A fresh process (as a painter is: no JAX, one BLAS thread) that draws the scene figures with
+#: dynamics.painter.draw on 4 "cores", counts its forks, and can make one copy fail or die.
+_DRAW = """
+import os, pickle, sys
+from dynamics import figures, painter
+arguments, folder, how = pickle.loads(open(sys.argv[1], "rb").read())
+forks, fork = [], os.fork
+os.fork = lambda: forks.append(1) or fork()
+share = painter._draw_share
+def failing(arguments, names):
+    if "energy.png" in names and os.getpid() != parent:
+        if how == "raise":
+            raise ValueError("no energy figure today")
+        os._exit(3)
+    return share(arguments, names)
+parent = os.getpid()
+painter._draw_share = failing
+try:
+    print(painter.draw((*arguments, folder), figures.SCENE_FIGURES, 4), len(forks))
+except ValueError as exc:
+    print("raised", exc, len(forks))
+"""
+
+
+def _draw_in_a_fresh_process(job, folder, how=""):
+    path = folder.parent / f"job-{how or 'plain'}.pkl"
+    path.write_bytes(pickle.dumps((job, folder, how)))
+    env = dict(__import__("os").environ, **painter._ONE_THREAD)
+    done = subprocess.run(
+        [sys.executable, "-c", _DRAW, str(path)], env=env, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip()
+
+
+@pytest.mark.parametrize("how", ["", "die"])
+def test_the_painter_shares_the_figures_out_between_forked_copies(job, tmp_path, how):
+    """On 4 cores the painter forks 3 copies and every figure is written once; a copy that dies
+    has its share drawn by the painter itself."""
+    folder = tmp_path / "figures"
+    folder.mkdir()
+    printed = _draw_in_a_fresh_process(job, folder, how)
+    assert printed == f"{list(figures.SCENE_FIGURES)} 3"
+    assert pngs(folder) == sorted(figures.SCENE_FIGURES)
+
+
+def test_an_exception_in_a_copy_is_raised_by_the_painter(job, tmp_path):
+    folder = tmp_path / "figures"
+    folder.mkdir()
+    assert _draw_in_a_fresh_process(job, folder, "raise") == "raised no energy figure today 3"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks only on Linux")
+def test_the_painter_forks_only_when_it_has_one_thread():
+    """A fork keeps only the calling thread, so a painter draws on several cores only when it
+    has no other: started with one BLAS thread it has none; with numpy's default BLAS threads
+    (on a machine of several cores) it draws alone."""
+    code = (
+        "import os, numpy; from dynamics import painter; "
+        "print(painter._cores(), len(os.listdir('/proc/self/task')), "
+        "len(os.sched_getaffinity(0)))"
+    )
+    plain = {k: v for k, v in __import__("os").environ.items() if k not in painter._ONE_THREAD}
+    for env in (dict(plain, **painter._ONE_THREAD), plain):
+        done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+        cores, threads, usable = map(int, done.stdout.split())
+        assert cores == (usable if threads == 1 else 1)
+        if env is not plain:
+            assert threads == 1  # the painter's environment leaves it one thread
 
 
 def test_two_painters_draw_every_figure(tmp_path):
-    """Two painters, each with its share, write all four figures; both are ended by the run."""
+    """Two painters, each with its share (and each sharing it with its copies), write all four
+    figures; both are ended by the run."""
     scene = parse_scene(SCENE)
     assert "v_over_v_stick = [0.5, 2.0, 10.0, 100.0]" in SCENE
     painters = [painter.Painter.start(), painter.Painter.start()]
