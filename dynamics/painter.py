@@ -67,7 +67,6 @@ class Painter:
                     stdout=subprocess.PIPE,
                     stderr=subprocess.DEVNULL,
                     env=dict(os.environ, **_ONE_THREAD),
-                    process_group=0,  # its own group: close() ends its copies with it
                 )
             )
         except OSError:
@@ -102,14 +101,11 @@ class Painter:
         return answer if isinstance(answer, list) else None
 
     def close(self) -> None:
-        """End the painter and the copies it forked if they still run, close its pipes and reap
-        it."""
+        """End the painter if it still runs (its copies end with it: :func:`_die_with_parent`),
+        close its pipes and reap it."""
         process = self.process
-        if process.returncode is None:  # not reaped yet, so its pid and group are still its own
-            try:
-                os.killpg(process.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+        if process.poll() is None:
+            process.kill()
         for pipe in (process.stdin, process.stdout):
             if pipe is not None and not pipe.closed:
                 pipe.close()
@@ -158,6 +154,7 @@ def serve() -> None:
 
     from .figures import warm_up
 
+    _die_with_parent()  # a run that is killed leaves no painter drawing into its staging folder
     warm_up(io.BytesIO())
     job = sys.stdin.buffer.read()
     if not job:  # the parent needs no figures after all
@@ -203,16 +200,50 @@ def _draw_share(arguments: tuple, share: tuple[str, ...]) -> list[str]:
 
 
 def _cores() -> int:
-    """How many processes may draw at once: the cores this process may use, where forking is safe
-    (Linux, and no thread but this one: a fork keeps only the calling thread); else one."""
-    if not sys.platform.startswith("linux") or len(os.listdir("/proc/self/task")) != 1:
+    """How many processes may draw at once: the cores this process may use (its CPU affinity and
+    its cgroup's CPU quota), where forking is safe (Linux, and no thread but this one: a fork
+    keeps only the calling thread); else one."""
+    if not sys.platform.startswith("linux"):
         return 1
-    return len(os.sched_getaffinity(0))
+    try:
+        if len(os.listdir("/proc/self/task")) != 1:
+            return 1
+        cores = len(os.sched_getaffinity(0))
+    except OSError:  # no /proc (some sandboxes): draw alone
+        return 1
+    return max(1, min(cores, _cgroup_quota() or cores))
+
+
+def _cgroup_quota() -> int | None:
+    """The CPUs this process's cgroup (v2) may use, rounded up; None where there is no limit or
+    it cannot be read (a container's --cpus, which the affinity does not show)."""
+    try:
+        quota, period = open("/sys/fs/cgroup/cpu.max").read().split()[:2]
+        return None if quota == "max" else -(-int(quota) // int(period))
+    except (OSError, ValueError):
+        return None
+
+
+def _die_with_parent(parent: int | None = None) -> None:
+    """Have Linux kill this process when its parent ends (``prctl(PR_SET_PDEATHSIG)``), so that
+    no painter or copy outlives the process that waits for it; exit now if ``parent`` (its pid)
+    is already gone. Elsewhere nothing (the painter forks only on Linux)."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if parent is not None and os.getppid() != parent:
+        os._exit(0)
 
 
 def _fork(arguments: tuple, share: tuple[str, ...]) -> tuple[int, int] | None:
     """A copy of this process that draws ``share`` and writes its answer (the names, or the
     exception) into a pipe: (its pid, the pipe's read end), or None if it could not start."""
+    painter = os.getpid()
     read, write = os.pipe()
     try:
         pid = os.fork()
@@ -222,6 +253,7 @@ def _fork(arguments: tuple, share: tuple[str, ...]) -> tuple[int, int] | None:
         return None
     if pid == 0:  # the copy: off the parent's answer pipe, so that the run reads to its end
         try:
+            _die_with_parent(painter)
             os.close(read)
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             answer: list[str] | Exception = _draw_share(arguments, share)

@@ -222,9 +222,11 @@ def _run(
             folder.commit()
         phases.close()
     finally:
-        close_all(painters)  # first: a painter may still be writing into the staging folder
-        if folder is not None:
-            folder.discard()
+        try:
+            close_all(painters)  # first: a painter may still be writing into the staging folder
+        finally:  # (even if a second Ctrl-C comes while the painters are ended)
+            if folder is not None:
+                folder.discard()
     return run
 
 

@@ -2,9 +2,12 @@
 between them and the painter's forked copies, each written once, and every figure written whatever
 happens to a painter or a copy."""
 
+import os
 import pickle
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -64,16 +67,25 @@ def job(tmp_path_factory):
 #: A fresh process (as a painter is: no JAX, one BLAS thread) that draws the scene figures with
 #: dynamics.painter.draw on 4 "cores", counts its forks, and can make one copy fail or die.
 _DRAW = """
-import os, pickle, sys
+import os, pickle, sys, time
 from dynamics import figures, painter
 arguments, folder, how = pickle.loads(open(sys.argv[1], "rb").read())
 forks, fork = [], os.fork
-os.fork = lambda: forks.append(1) or fork()
+def counted():
+    pid = fork()
+    if pid:
+        forks.append(pid)
+        if how == "hang" and len(forks) == 3:
+            print(*forks, flush=True)  # the copies' pids, for the test to watch
+    return pid
+os.fork = counted
 share = painter._draw_share
 def failing(arguments, names):
     if "energy.png" in names and os.getpid() != parent:
         if how == "raise":
             raise ValueError("no energy figure today")
+        if how == "hang":
+            time.sleep(60)
         os._exit(3)
     return share(arguments, names)
 parent = os.getpid()
@@ -85,13 +97,16 @@ except ValueError as exc:
 """
 
 
-def _draw_in_a_fresh_process(job, folder, how=""):
+def _drawing(job, folder, how=""):
+    """The argv and environment of a fresh process that draws ``job`` into ``folder``."""
     path = folder.parent / f"job-{how or 'plain'}.pkl"
     path.write_bytes(pickle.dumps((job, folder, how)))
-    env = dict(__import__("os").environ, **painter._ONE_THREAD)
-    done = subprocess.run(
-        [sys.executable, "-c", _DRAW, str(path)], env=env, capture_output=True, text=True
-    )
+    return [sys.executable, "-c", _DRAW, str(path)], dict(os.environ, **painter._ONE_THREAD)
+
+
+def _draw_in_a_fresh_process(job, folder, how=""):
+    argv, env = _drawing(job, folder, how)
+    done = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     return done.stdout.strip()
 
@@ -113,23 +128,58 @@ def test_an_exception_in_a_copy_is_raised_by_the_painter(job, tmp_path):
     assert _draw_in_a_fresh_process(job, folder, "raise") == "raised no energy figure today 3"
 
 
+def _gone(pid: int) -> bool:
+    """Whether process ``pid`` has ended (a zombie not yet reaped by its new parent counts)."""
+    try:
+        with open(f"/proc/{pid}/status") as status:
+            return any(line.split()[1:2] == ["Z"] for line in status if line.startswith("State"))
+    except FileNotFoundError:
+        return True
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks only on Linux")
+def test_copies_end_with_their_painter(job, tmp_path):
+    """A painter killed while a copy draws (the run's timeout, or the run killed) leaves no copy
+    drawing into the staging folder: each copy dies with its parent (PR_SET_PDEATHSIG)."""
+    folder = tmp_path / "figures"
+    folder.mkdir()
+    argv, env = _drawing(job, folder, "hang")
+    process = subprocess.Popen(argv, env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        copies = [int(pid) for pid in process.stdout.readline().split()]
+        assert len(copies) == 3 and not any(_gone(pid) for pid in copies)
+        process.send_signal(signal.SIGKILL)
+        process.wait(timeout=10)
+        deadline = time.monotonic() + 10
+        while not all(_gone(pid) for pid in copies) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert all(_gone(pid) for pid in copies)
+    finally:
+        process.kill()
+        process.wait()
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks only on Linux")
 def test_the_painter_forks_only_when_it_has_one_thread():
     """A fork keeps only the calling thread, so a painter draws on several cores only when it
     has no other: started with one BLAS thread it has none; with numpy's default BLAS threads
     (on a machine of several cores) it draws alone."""
-    code = (
-        "import os, numpy; from dynamics import painter; "
+    code = (  # as a painter is when its job comes: matplotlib imported and warmed up
+        "import io, os; from dynamics import painter; from dynamics.figures import warm_up; "
+        "warm_up(io.BytesIO()); "
         "print(painter._cores(), len(os.listdir('/proc/self/task')), "
-        "len(os.sched_getaffinity(0)))"
+        "min(len(os.sched_getaffinity(0)), painter._cgroup_quota() or 1000))"
     )
-    plain = {k: v for k, v in __import__("os").environ.items() if k not in painter._ONE_THREAD}
+    plain = {k: v for k, v in os.environ.items() if k not in painter._ONE_THREAD}
     for env in (dict(plain, **painter._ONE_THREAD), plain):
-        done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+        done = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120
+        )
+        assert done.returncode == 0, done.stderr
         cores, threads, usable = map(int, done.stdout.split())
         assert cores == (usable if threads == 1 else 1)
         if env is not plain:
-            assert threads == 1  # the painter's environment leaves it one thread
+            assert threads == 1  # the painter's environment leaves it one thread: it forks
 
 
 def test_two_painters_draw_every_figure(tmp_path):
