@@ -11,7 +11,9 @@ has imported matplotlib costs ~ms, where a second painter started beside the run
 too, and made the run slower on two cores). The copies draw at the same time, and the painter
 answers once all have. It forks only where that is safe, on Linux with a single thread (BLAS
 libraries start worker threads at numpy's import unless told not to: the painter is started with
-one BLAS thread); elsewhere it draws every figure itself.
+one BLAS thread); elsewhere it draws every figure itself. On Linux the painter and its copies die
+with their parent (``PR_SET_PDEATHSIG``): ending the painter ends its copies, and a run that is
+killed leaves nothing drawing into its staging folder.
 
 The protocol is one pickle each way: the arguments of :func:`dynamics.figures.scene_figures` on
 stdin, then the list of file names (or the exception) on stdout. A painter that cannot start,
