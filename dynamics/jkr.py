@@ -26,11 +26,11 @@ import numpy.typing as npt
 from . import branch
 from . import validation as check
 from .bodies import Pair
+from .scaling import impact_scales, jkr_length, representable, speed_range
 
 if TYPE_CHECKING:
     from .damping import Damping
     from .results import ImpactOutcomes
-from .scaling import impact_scales, jkr_length, representable, speed_range
 
 #: Separation rules; each is also the name of its point in :data:`dynamics.branch.CUBE_RATIO`.
 SEPARATION_RULES = ("alpha_s", "pull_off")

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any, TypedDict, cast
 
 import numpy as np
 
-from . import figures, jkr, regime, report
+from . import figures, jkr, painter, regime, report
 from .columns import UNITS
 from .damping import Damping
 from .output import OutputFolder
@@ -187,7 +187,7 @@ def run_scene(
     earlier (the CLI starts them before it loads the scene), which draw the figures if the run
     writes them; they are closed when the run ends, used or not. Without any, a run that writes
     figures starts its own (:func:`dynamics.painter.start`)."""
-    from . import painter, sweep
+    from . import sweep
 
     try:
         if sweep.streamed(scene):  # draws its figures itself, at the end: not needed
@@ -211,8 +211,6 @@ def _run(
     client: Client | None,
     painters: Sequence[Painter],
 ) -> SceneRun:
-    from .painter import close_all
-
     phases = _Phases(scene, folder is not None, progress)
     try:
         run = _compute(scene, progress, phases, client)
@@ -223,7 +221,9 @@ def _run(
         phases.close()
     finally:
         try:
-            close_all(painters)  # first: a painter may still be writing into the staging folder
+            painter.close_all(
+                painters
+            )  # first: a painter may still be writing into the staging folder
         finally:  # (even if a second Ctrl-C comes while the painters are ended)
             if folder is not None:
                 folder.discard()

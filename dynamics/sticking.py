@@ -21,9 +21,9 @@ from .damping import Damping, as_damping
 from .results import IntegrationError
 from .validation import InputError
 
-#: Doublings of the elastic v_s tried for a rebound before giving up.
 #: The search starts this far below the elastic sticking velocity, where the pair must stick.
 BELOW = 1e-6
+#: Doublings of the elastic v_s tried for a rebound before giving up.
 MAX_DOUBLINGS = 60
 
 

@@ -96,22 +96,19 @@ def tables_of(scene: Scene) -> tuple[str, ...]:
 def scene_key(scene: Scene, size: int) -> str:
     """What every chunk of ``scene`` cut into chunks of ``size`` is made from (not the scene's name
     or file)."""
+    from .runner import solve_options
+
     made_from = dict(
         code=code_version(),
-        pair=repr(scene.pair),
-        separation=scene.separation,
-        gap=scene.gap,
-        solver=scene.solver,
-        rtol=scene.rtol,
-        atol=scene.atol,
-        max_steps=scene.max_steps,
-        damping=repr(scene.damping),
+        pair=scene.pair,
+        **solve_options(scene),
         samples=scene.samples if scene.wants("trajectories") else None,  # only trajectories use it
         tables=tables_of(scene),
         quadrature=scene.wants("verification"),
         size=size,
     )
-    digest = hashlib.sha256(json.dumps(made_from, sort_keys=True).encode())
+    # (the pair and the damping as their reprs)
+    digest = hashlib.sha256(json.dumps(made_from, sort_keys=True, default=repr).encode())
     digest.update(scene.speeds.identity())
     return digest.hexdigest()
 
