@@ -12,12 +12,7 @@ bodies and the scenes need numpy alone.
 from __future__ import annotations
 
 import importlib
-from importlib import metadata
-
-try:
-    __version__ = metadata.version("jkr-impact")
-except metadata.PackageNotFoundError:  # a source tree that was never installed
-    __version__ = "0+unknown"
+from typing import Any
 
 #: Public name -> the submodule that defines it.
 _EXPORTS = {
@@ -54,8 +49,11 @@ _SUBMODULES = ("cache", "hamaker", "materials", "oblique", "regime")
 __all__ = [*_EXPORTS, *_SUBMODULES]
 
 
-def __getattr__(name: str):
-    if name in _EXPORTS:
+def __getattr__(name: str) -> Any:
+    value: Any
+    if name == "__version__":  # looked up on first use: importlib.metadata alone takes ~20 ms
+        value = _installed_version()
+    elif name in _EXPORTS:
         value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
     elif name in _SUBMODULES:
         value = importlib.import_module(f".{name}", __name__)
@@ -65,5 +63,14 @@ def __getattr__(name: str):
     return value
 
 
+def _installed_version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("jkr-impact")
+    except metadata.PackageNotFoundError:  # a source tree that was never installed
+        return "0+unknown"
+
+
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+    return sorted(set(globals()) | set(__all__) | {"__version__"})

@@ -56,8 +56,10 @@ MAGIC = b"jkr-impact compiled program\n"
 LIBRARIES = ("jax", "jaxlib", "diffrax", "equinox", "optimistix", "lineax", "numpy")
 
 #: What happened to entries in this process: ``loaded``, ``stored``, ``compiled`` (a program built
-#: because no valid entry was found; also counted with the cache off), ``rejected`` (an entry found
-#: and discarded) and ``unwritable``. Tests read it; so can a user who wonders.
+#: because no valid entry was found; also counted with the cache off), ``traced`` (of those, the
+#: ones traced here, not compiled from a trace shipped with the package, dynamics.shipped),
+#: ``rejected`` (an entry found and discarded) and ``unwritable``. Tests read it; so can a user who
+#: wonders.
 stats: Counter[str] = Counter()
 
 _UNSET = object()
@@ -98,15 +100,35 @@ def directory() -> Path | None:
 def key(name: str, identity: dict) -> str:
     """The key of a program: ``name`` (its kind) and ``identity`` (its settings and width) together
     with everything else it is made from (see the module docstring)."""
-    made_from = dict(
+    return _digest(
+        dict(
+            traced_from(name, identity),
+            cpu=_cpu_identity(),
+            xla_flags=os.environ.get("XLA_FLAGS", ""),
+        )
+    )
+
+
+def trace_key(name: str, identity: dict) -> str:
+    """The key of what a program is *traced* from: :func:`key` without the CPU and ``XLA_FLAGS``,
+    on which only its compilation depends (for the traces shipped with the package,
+    :mod:`dynamics.shipped`)."""
+    return _digest(traced_from(name, identity))
+
+
+def traced_from(name: str, identity: dict) -> dict:
+    """What the trace of a program depends on: ``name``, ``identity``, this cache's format, the
+    libraries' versions and the source of this package's traced modules."""
+    return dict(
         format=FORMAT,
         name=name,
         identity=identity,
         libraries=_library_versions(),
         sources=_source_hash(),
-        cpu=_cpu_identity(),
-        xla_flags=os.environ.get("XLA_FLAGS", ""),
     )
+
+
+def _digest(made_from: dict) -> str:
     return hashlib.sha256(json.dumps(made_from, sort_keys=True, default=repr).encode()).hexdigest()[
         :40
     ]
@@ -257,9 +279,11 @@ NOT_TRACED = frozenset(
         "materials.py",
         "oblique.py",
         "output.py",
+        "painter.py",
         "report.py",
         "runner.py",
         "scene.py",
+        "shipped.py",
         "chunks.py",
         "columns.py",
         "distributed.py",

@@ -66,15 +66,27 @@ def _common_options(top_level: bool) -> argparse.ArgumentParser:
     return p
 
 
-def _parser() -> argparse.ArgumentParser:
-    from . import __version__
+class _Version(argparse.Action):
+    """``--version``: the installed version, looked up only when asked for (argparse's own
+    version action takes the string when the parser is made, and the lookup costs ~20 ms)."""
 
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, help="show the version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from . import __version__
+
+        print(f"jkr-impact {__version__}")
+        parser.exit()
+
+
+def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="jkr-impact",
         parents=[_common_options(True)],
         description="Head-on impacts of adhesive elastic spheres on the JKR branch.",
     )
-    p.add_argument("--version", action="version", version=f"jkr-impact {__version__}")
+    p.add_argument("--version", action=_Version)
     common = [_common_options(False)]
     sub = p.add_subparsers(dest="command")
     run = sub.add_parser("run", help="run a scene file", parents=common)

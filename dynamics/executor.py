@@ -28,11 +28,11 @@ import threading
 import time
 import warnings
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
 
 import numpy as np
 
-from . import cache, runtime
+from . import cache, runtime, shipped
 from .settings import Settings
 
 #: The width of the vectorised program (see the module docstring).
@@ -85,9 +85,38 @@ def program(width: int, settings: Settings, notify: Callable[[str], None] | None
         found = _loaded.get((width, settings))
         if found is not None:
             return found
-        obtained = _obtain(width, settings, notify)
+        obtained = _beside_jax_import(functools.partial(_obtain, width, settings, notify))
         _loaded[(width, settings)] = obtained._replace(seconds=0.0, source="memory")
     return obtained
+
+
+_Result = TypeVar("_Result")
+
+
+def _beside_jax_import(work: Callable[[], _Result]) -> _Result:
+    """``work()``, in a thread of its own while this one imports JAX, where JAX is not imported yet
+    and the CPU is its only backend (:func:`dynamics.runtime.known_cpu_only`); else here.
+
+    Why: a first call spends ~0.3 s importing JAX, but loading a program from the cache or
+    compiling it needs only jaxlib (:func:`dynamics.runtime.compile_module`), and XLA's compile
+    and deserialization release the GIL. So the program is made while JAX is imported, and only
+    its first call (the cache's canary) waits for JAX. Returns what ``work`` returns, or raises
+    what it raised."""
+    if not runtime.known_cpu_only():
+        return work()
+    runtime.target()  # made here, first: in the thread, JAX would already look half imported
+    outcome: concurrent.futures.Future[_Result] = concurrent.futures.Future()
+
+    def run() -> None:
+        try:
+            outcome.set_result(work())
+        except BaseException as exc:  # handed to the caller, which raises it
+            outcome.set_exception(exc)
+
+    # a daemon: a caller interrupted while it waits (Ctrl-C) need not wait for a compile to end
+    threading.Thread(target=run, name="jkr-impact program", daemon=True).start()
+    runtime.jax_module()
+    return outcome.result()
 
 
 _loaded: dict[tuple[int, Settings], Program] = {}
@@ -99,23 +128,37 @@ def clear_memory() -> None:
     _loaded.clear()
 
 
+def shapes(width: int) -> list[tuple[int, ...]]:
+    """The argument shapes of the program of ``width`` impacts: one row of INPUTS an impact."""
+    from .program import INPUTS
+
+    return [(width, len(INPUTS))]
+
+
+def describe(width: int, settings: Settings) -> dict:
+    """What distinguishes the program of ``width`` and ``settings`` from the others, for its cache
+    key: its settings, shapes, columns and the client it is compiled for."""
+    from .program import COLUMNS
+
+    return dict(
+        width=width,
+        settings=settings._asdict(),
+        inputs=list(shapes(width)[0]),
+        columns=list(COLUMNS),
+        backend=runtime.identity(),
+    )
+
+
 def _obtain(width: int, settings: Settings, notify) -> Program:
     from . import program as impact_program
 
-    shapes = [(width, len(impact_program.INPUTS))]
-    describe = dict(
-        width=width,
-        settings=settings._asdict(),
-        inputs=list(shapes[0]),
-        columns=list(impact_program.COLUMNS),
-        backend=runtime.identity(),
-    )
-    entry = cache.key("impact", describe)
+    described = describe(width, settings)
+    entry = cache.key("impact", described)
     start = time.perf_counter()
     loaded = cache.load(
         entry,
-        describe,
-        functools.partial(_check_loaded, shapes=shapes, width=width, settings=settings),
+        described,
+        functools.partial(_check_loaded, shapes=shapes(width), width=width, settings=settings),
     )
     if loaded is not None:
         return Program(loaded, width, time.perf_counter() - start, "loaded")
@@ -127,14 +170,18 @@ def _obtain(width: int, settings: Settings, notify) -> Program:
             f"{settings.separation} rule, {width} impact{plural} a call{dense}); "
             "later runs load it from the cache"
         )
-    compiled = runtime.compile_program(impact_program.jitted(), shapes, settings=settings)
+    text = shipped.module(cache.trace_key("impact", described))
+    if text is None:  # not a default program, or the shipped trace is not this process's
+        text = runtime.lower(impact_program.jitted(), shapes(width), settings=settings)
+        cache.stats["traced"] += 1
+    compiled = runtime.compile_module(text, shapes(width))
     cache.stats["compiled"] += 1
     seconds = time.perf_counter() - start
     if cache.directory() is not None:
         try:
             cache.store(
                 entry,
-                describe,
+                described,
                 compiled.serialize(),
                 dict(canary=[x.tolist() for x in _outputs(compiled, width, settings)]),
             )

@@ -4,8 +4,9 @@ simulation on them, and time histories of representative impacts."""
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -29,17 +30,76 @@ class RestitutionPoints(Protocol):
     def e_n(self) -> np.ndarray: ...
 
 
-def _figure(figsize: tuple[float, float], *grid: int, **options: Any) -> tuple[Figure, Any]:
-    """A figure and its axes (``Figure.subplots(*grid, **options)``). Made without pyplot: no
-    global figure registry to close, no interactive backend, and pyplot's import (~0.3 s) saved;
-    ``savefig`` draws PNGs with Agg."""
+@dataclass(frozen=True)
+class Points:
+    """The points :func:`restitution` draws, on their own: what a painter is handed instead of the
+    batch, which may hold every impact's trajectory (dynamics.painter), and what a streamed sweep
+    picked (dynamics.sweep_summary)."""
+
+    v_impact: np.ndarray
+    e_n: np.ndarray
+
+
+class Layout(NamedTuple):
+    """A figure's size [in] and its axes: ``Figure.subplots(*grid, sharex=sharex)``."""
+
+    figsize: tuple[float, float]
+    grid: tuple[int, ...] = ()
+    sharex: bool = False
+
+
+#: One axes, and the two of a time history (one above the other, one time axis).
+ONE_PANEL = Layout((6.4, 4.8))
+TWO_PANELS = Layout((6.4, 6.4), (2, 1), sharex=True)
+
+#: The figures of a scene run, in the order they are listed, and their layouts.
+SCENE_FIGURES = ("force_approach.png", "restitution.png", "time_history.png", "energy.png")
+LAYOUTS = dict(zip(SCENE_FIGURES, (ONE_PANEL, ONE_PANEL, TWO_PANELS, ONE_PANEL)))
+
+
+#: The same, the costliest to draw first (measured).
+BY_COST = ("time_history.png", "force_approach.png", "restitution.png", "energy.png")
+
+#: Ticks made ahead on each axis of a blank figure: the figures here use 8 to 11.
+_TICKS = 11
+
+
+def _figure(layout: Layout) -> tuple[Figure, Any]:
+    """A figure of ``layout`` and its axes: one made ahead by :func:`prepare` if there is one
+    left, else a new one (:func:`_blank`)."""
+    made = _blanks.get(layout)
+    return made.pop() if made else _blank(layout)
+
+
+def _blank(layout: Layout, ticks: int = 0) -> tuple[Figure, Any]:
+    """A new figure of ``layout`` and its axes, with ``ticks`` ticks made on each axis. Made
+    without pyplot: no global figure registry to close, no interactive backend, and pyplot's
+    import (~0.3 s) saved; ``savefig`` draws PNGs with Agg."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=figsize)
+    fig = Figure(figsize=layout.figsize)
     # fixed margins that fit these figures' labels: tight_layout would draw each figure once more
     # only to measure its text (~40 % of a figure's time, measured)
     fig.subplots_adjust(left=0.13, right=0.97, bottom=0.1, top=0.93, hspace=0.1)
-    return fig, fig.subplots(*grid, **options)
+    axes = fig.subplots(*layout.grid, sharex=layout.sharex)
+    if ticks:  # ~1 ms a tick; an axis draws as many as its locator asks for, made or not
+        for ax in np.atleast_1d(axes):
+            ax.xaxis.get_major_ticks(ticks)
+            ax.yaxis.get_major_ticks(ticks)
+    return fig, axes
+
+
+#: Blank figures made ahead by :func:`prepare`, by layout.
+_blanks: dict[Layout, list[tuple[Figure, Any]]] = {}
+
+
+def prepare(names: Sequence[str] = SCENE_FIGURES) -> None:
+    """Make the blank figures of the figures ``names`` (of SCENE_FIGURES) ahead, axes and ticks
+    included, for :func:`_figure` to hand out: ~15 ms a figure that a painter spends while it
+    waits for the data, not after (dynamics.painter). The figures drawn are the same."""
+    for name in names:
+        layout = LAYOUTS[name]
+        _blanks.setdefault(layout, []).append(_blank(layout, _TICKS))
 
 
 def _trajectory(r: ImpactResult) -> Trajectory:
@@ -69,7 +129,7 @@ def force_approach(
     impacts = slow or [min(impacts, key=lambda r: r.v_impact)]
     a_top = max(float(np.max(_trajectory(r).a)) for r in impacts)
     a = np.linspace(c.a_s, max(a_top, 1.5 * c.a0), 600)
-    fig, ax = _figure((6.4, 4.8))
+    fig, ax = _figure(ONE_PANEL)
     ax.plot(
         jkr.approach(pair, a) / -c.alpha_s,
         jkr.force(pair, a) / c.Fc,
@@ -104,7 +164,7 @@ def restitution(pair: Pair, result: RestitutionPoints, separation: str, path: Pa
     """e_n against v_s/v_ni: the closed form (8.122, Fig. 8.22) and the integrated impacts."""
     v_stick = jkr.sticking_velocity(pair, separation)
     x = np.linspace(0.0, 1.0, 400)
-    fig, ax = _figure((6.4, 4.8))
+    fig, ax = _figure(ONE_PANEL)
     ax.plot(
         x, np.sqrt(1.0 - x**2), color="0.6", lw=3, label=r"closed form $[1-(v_s/v_{ni})^2]^{1/2}$"
     )
@@ -134,7 +194,7 @@ def time_history(pair: Pair, impacts: Sequence[ImpactResult], separation: str, p
     """alpha(t) and Fn(t) of representative impacts, each scaled by its own maximum (impacts of
     very different speeds share the axes), time in units of each one's contact time."""
     v_stick = jkr.sticking_velocity(pair, separation)
-    fig, (top, bottom) = _figure((6.4, 6.4), 2, 1, sharex=True)
+    fig, (top, bottom) = _figure(TWO_PANELS)
     for r in impacts:
         tr = _trajectory(r)
         scale = r.contact_time if np.isfinite(r.contact_time) else tr.t[-1] - r.t_contact
@@ -161,7 +221,7 @@ def energy_budget(impact: ImpactResult, path: Path) -> None:
     """Kinetic, branch potential and dissipated energy of one impact, and their sum."""
     tr = _trajectory(impact)
     ke0 = impact.kinetic_energy
-    fig, ax = _figure((6.4, 4.8))
+    fig, ax = _figure(ONE_PANEL)
     span = impact.contact_time if np.isfinite(impact.contact_time) else tr.t[-1] - impact.t_contact
     unit, factor = time_unit(float(span))  # one impact: its fields are floats
     t = (tr.t - impact.t_contact) * factor
@@ -188,7 +248,7 @@ def restitution_with_damping(pair: Pair, curves: dict, separation: str, path: Pa
     label -> (speeds, e_n, damped v_s), from :func:`dynamics.sticking.restitution_curves`),
     against the elastic closed form (8.122)."""
     v_stick = jkr.sticking_velocity(pair, separation)
-    fig, ax = _figure((6.4, 4.8))
+    fig, ax = _figure(ONE_PANEL)
     x = np.geomspace(1.0, max(float(np.max(v)) for v, _, _ in curves.values()) / v_stick, 400)
     ax.plot(
         x,
@@ -227,19 +287,16 @@ def time_unit(span: float) -> tuple[str, float]:
 
 
 def _save(fig: Figure, path: Path) -> None:
-    fig.savefig(path, dpi=120)
-
-
-#: The figures of a scene run, in the order they are listed.
-SCENE_FIGURES = ("force_approach.png", "restitution.png", "time_history.png", "energy.png")
+    # zlib's fastest level: the PNG encoder's ~17 ms a figure becomes ~12 ms, the files ~8 %
+    # larger (measured)
+    fig.savefig(path, dpi=120, pil_kwargs={"compress_level": 1})
 
 
 def shares(count: int, names: Sequence[str] = SCENE_FIGURES) -> list[tuple[str, ...]]:
     """The figures ``names`` (of SCENE_FIGURES) in ``count`` shares of about equal drawing time,
     for that many processes (dynamics.painter): the force and time-history figures take ~1.5× the
     others (measured), so they go to different shares first."""
-    by_cost = ("time_history.png", "force_approach.png", "restitution.png", "energy.png")
-    order = tuple(name for name in by_cost if name in names)
+    order = tuple(name for name in BY_COST if name in names)
     return [order[i::count] for i in range(count) if order[i::count]]
 
 
@@ -270,7 +327,7 @@ def warm_up(sink) -> None:
     """Draw one small figure into ``sink`` (a file object): what the first figure of a process
     pays once (matplotlib's import, loading a font, building the mathtext parser, ~40 ms) is then
     paid before the figures are asked for (dynamics.painter)."""
-    fig, ax = _figure((1, 1))
+    fig, ax = _figure(Layout((1, 1)))
     ax.set_title(r"$x_s$")
     fig.savefig(sink, format="png")
 
@@ -282,7 +339,7 @@ def interaction_energy(pair: Pair, A: float, path: Path) -> None:
 
     s0 = pair.s0
     s = np.linspace(0.52 * s0, 8 * s0, 800)
-    fig, ax = _figure((6.4, 4.8))
+    fig, ax = _figure(ONE_PANEL)
     unit = A * pair.R_eff / (6.0 * s0)
     above = s >= hamaker.CUTOFF
     ax.plot(
@@ -313,7 +370,7 @@ def peeling(pair: Pair, path: Path) -> None:
     from . import oblique
 
     c = jkr.jkr_constants(pair)
-    fig, ax = _figure((6.4, 4.8))
+    fig, ax = _figure(ONE_PANEL)
     for load in (-0.5, 0.0, 1.0, 3.0):
         Fn = load * c.Fc
         Ft_crit = oblique.critical_tangential_force(pair, Fn)
@@ -336,7 +393,7 @@ def pressure_distribution(pair: Pair, path: Path) -> None:
     """Contact pressure p(r) (8.98) at several contact radii: Hertzian in the middle, tensile and
     singular at the edge."""
     c = jkr.jkr_constants(pair)
-    fig, ax = _figure((6.4, 4.8))
+    fig, ax = _figure(ONE_PANEL)
     p_unit = c.Fc / (np.pi * c.a0**2)
     rho = np.linspace(0.0, 0.995, 400)
     top = 0.0
@@ -377,7 +434,7 @@ def seed_figures(pair: Pair, A: float, separation: str, out: Path) -> list[Path]
 
 def _branch_only(pair: Pair, c: JKRConstants, path: Path) -> None:
     a = np.linspace(c.a_s, 1.6 * c.a0, 500)
-    fig, ax = _figure((6.4, 4.8))
+    fig, ax = _figure(ONE_PANEL)
     ax.plot(jkr.approach(pair, a) / -c.alpha_s, jkr.force(pair, a) / c.Fc, lw=2)
     for name, x, y in (("A", 0.0, c.F_contact), ("S", c.alpha_s, c.F_s), ("C", c.alpha_c, -c.Fc)):
         ax.plot(x / -c.alpha_s, y / c.Fc, "ko", ms=4)
@@ -395,7 +452,7 @@ def _branch_only(pair: Pair, c: JKRConstants, path: Path) -> None:
 def _restitution_only(pair: Pair, separation: str, path: Path) -> None:
     vs = jkr.sticking_velocity(pair, separation)
     ratio = np.linspace(1e-3, 1.0, 400)
-    fig, ax = _figure((6.4, 4.8))
+    fig, ax = _figure(ONE_PANEL)
     ax.plot(ratio, jkr.restitution(pair, vs / ratio, separation))
     ax.set(
         xlabel=r"$v_s/v_{ni}$",

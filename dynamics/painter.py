@@ -2,7 +2,8 @@
 
 matplotlib's import (~0.35 s) and the drawing (~0.4 s for the four scene figures) were most of a
 warm default run. A painter started at the beginning of the run imports matplotlib while the run
-computes, on another core, and the run hands it the figures' data at the end. It is a plain
+computes, on another core, makes the figures' blank axes while it waits, and the run hands it the
+figures' data at the end. It is a plain
 interpreter running :func:`serve` (multiprocessing would import the caller's main module again).
 
 Once the data is there the run only waits, so the painter shares the figures out between the
@@ -158,6 +159,7 @@ def serve() -> None:
 
     _die_with_parent()  # a run that is killed leaves no painter drawing into its staging folder
     warm_up(io.BytesIO())
+    _prepare_while_waiting()
     job = sys.stdin.buffer.read()
     if not job:  # the parent needs no figures after all
         os._exit(0)
@@ -170,6 +172,24 @@ def serve() -> None:
     sys.stdout.buffer.write(pickle.dumps(answer))
     sys.stdout.buffer.flush()
     os._exit(0)
+
+
+def _prepare_while_waiting() -> None:
+    """Make the blank figures ahead (:func:`dynamics.figures.prepare`), the costliest first, one
+    at a time for as long as the job has not come: made once it is there, they would hold up the
+    forks by more than they save. (Where a pipe cannot be polled, on Windows, none is made.)"""
+    import selectors
+
+    from .figures import BY_COST, prepare
+
+    if os.name != "posix":
+        return
+    with selectors.DefaultSelector() as selector:
+        selector.register(sys.stdin, selectors.EVENT_READ)
+        for name in BY_COST:
+            if selector.select(timeout=0):
+                return
+            prepare([name])
 
 
 def draw(arguments: tuple, names: tuple[str, ...], cores: int) -> list[str]:

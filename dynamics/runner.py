@@ -20,7 +20,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypedDict, cast
+from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 
@@ -338,8 +338,8 @@ def _write_files(run: SceneRun, folder: OutputFolder, painters: Sequence[Painter
     if scene.wants("figures"):  # handed over first, drawn while the rest is written
         if run.result is None:
             raise RuntimeError("the figures need the batch integration, which did not run")
-        batch = cast(figures.RestitutionPoints, run.result)  # (its fields are arrays)
-        job = (scene.pair, batch, run.representatives, scene.separation, staging)
+        points = figures.Points(np.asarray(run.result.v_impact), np.asarray(run.result.e_n))
+        job = (scene.pair, points, run.representatives, scene.separation, staging)
         shares = figures.shares(max(len(painters), 1))
         drawing = [
             (p if p.send((*job, share)) else None, share) for p, share in zip(painters, shares)

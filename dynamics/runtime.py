@@ -32,8 +32,12 @@ executable serialization (which the program cache stores: XLA's own bytes, no pi
 from __future__ import annotations
 
 import functools
+import importlib.util
+import os
+import sys
 import threading
 from collections.abc import Sequence
+from importlib import metadata
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -81,13 +85,19 @@ _made: list[Target] = []
 
 
 def _make_target() -> Target:
-    jax = jax_module()
+    # What JAX's import sets (jax/__init__.py) before it loads jaxlib, which this process always
+    # does before a program runs, set here first: jaxlib may be loaded while JAX is still being
+    # imported (dynamics.executor), and XLA's C++ logging reads this when jaxlib is loaded
+    # (without it, each client's two INFO lines reach stderr).
+    os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "1")
     from jaxlib import xla_client
 
-    if jax.default_backend() != "cpu":
-        device = jax.devices()[0]
-        options = xla_client.CompileOptions()
-        return Target(device.client, device, options, dict(client="jax-default"))
+    if not known_cpu_only():
+        jax = jax_module()
+        if jax.default_backend() != "cpu":
+            device = jax.devices()[0]
+            options = xla_client.CompileOptions()
+            return Target(device.client, device, options, dict(client="jax-default"))
     client: Any = xla_client.make_cpu_client(asynchronous=False)
     options = _with_backend_option(xla_client.CompileOptions(), OPTION, str(BYTES))
     return Target(
@@ -96,6 +106,23 @@ def _make_target() -> Target:
         options,
         dict(client="own-cpu", dispatch="inline", **{OPTION: BYTES}),
     )
+
+
+def known_cpu_only() -> bool:
+    """Whether JAX can have no default backend but the CPU here, decided without importing JAX
+    (~0.3 s), so that a program can be loaded or compiled while JAX is still being imported
+    (:mod:`dynamics.executor`): JAX is not imported yet, ``JAX_PLATFORMS`` is unset or names the
+    CPU first, and no other backend is installed (no ``jax_plugins`` module or entry point, which
+    is how JAX finds a GPU's or another device's plugin, and no ``libtpu``). Where this is False,
+    JAX is asked for its default backend."""
+    if "jax" in sys.modules:
+        return False
+    platforms = os.environ.get("JAX_PLATFORMS", "")
+    if platforms:
+        return platforms.split(",")[0].strip().lower() == "cpu"
+    if any(importlib.util.find_spec(name) is not None for name in ("jax_plugins", "libtpu")):
+        return False
+    return not metadata.entry_points(group="jax_plugins")
 
 
 def identity() -> dict:
@@ -178,11 +205,22 @@ def one_kernel_helps() -> bool:
 def compile_program(function, shapes: Sequence[tuple[int, ...]], **static) -> Executable:
     """``function`` (a ``jax.jit`` with ``static`` arguments) of float64 arrays of ``shapes``,
     traced in float64 and compiled for :func:`target`."""
-    jax, t = jax_module(), target()
+    return compile_module(lower(function, shapes, **static), shapes)
+
+
+def lower(function, shapes: Sequence[tuple[int, ...]], **static) -> str:
+    """The StableHLO text of ``function`` (as in :func:`compile_program`), traced in float64."""
+    jax = jax_module()
     with float64():
         lowered = function.lower(*(jax.ShapeDtypeStruct(s, np.float64) for s in shapes), **static)
-    module = lowered.compiler_ir("stablehlo")
-    loaded = t.client.compile_and_load(str(module), _device_list(), t.options)
+    return str(lowered.compiler_ir("stablehlo"))
+
+
+def compile_module(module: str, shapes: Sequence[tuple[int, ...]]) -> Executable:
+    """A StableHLO module of float64 arguments of ``shapes`` (from :func:`lower`), compiled for
+    :func:`target`; this needs jaxlib but not JAX (calling the result does)."""
+    t = target()
+    loaded = t.client.compile_and_load(module, _device_list(), t.options)
     return Executable(loaded, tuple(map(tuple, shapes)))
 
 

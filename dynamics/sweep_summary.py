@@ -4,11 +4,10 @@ gathered a chunk at a time (:mod:`dynamics.sweep`)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from . import columns
+from .figures import Points
 
 #: At most this many impacts' e_n are drawn in the restitution figure of a streamed sweep.
 FIGURE_POINTS = 4000
@@ -112,13 +111,7 @@ class Picks:
             )
         )
 
-    def restitution(self) -> _Points:
+    def restitution(self) -> Points:
         """The drawn points, as the figures read them (fields v_impact and e_n)."""
         v, e_n = (np.concatenate([p[i] for p in self.points]) for i in (0, 1))
-        return _Points(v, e_n)
-
-
-@dataclass(frozen=True)
-class _Points:
-    v_impact: np.ndarray
-    e_n: np.ndarray
+        return Points(v, e_n)

@@ -121,3 +121,44 @@ def dynamics_e_n() -> float:
     silica = Material(E=7.2e10, nu=0.17, rho=2200.0)
     pair = Pair(Sphere(5e-6, silica), Sphere(5e-6, silica), gamma=0.03)
     return dynamics.simulate_impact(pair, 1.0, solver="Tsit5", rtol=1e-8, atol=1e-8).e_n
+
+
+def environment_change(code: str, tmp_path) -> tuple[dict, str]:
+    """The environment variables that ``code``, run in a fresh process, adds, removes or changes
+    (name: (before, after)), and what it wrote to stderr."""
+    script = (
+        textwrap.dedent("""
+        import json, os
+        before = dict(os.environ)
+    """)
+        + textwrap.dedent(code)
+        + textwrap.dedent("""
+        after = dict(os.environ)
+        print(json.dumps({k: [before.get(k), after.get(k)]
+                          for k in before.keys() | after.keys() if before.get(k) != after.get(k)}))
+    """)
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.splitlines()[-1]), done.stderr
+
+
+def test_a_first_simulation_changes_the_environment_only_as_importing_jax_does(tmp_path):
+    """With JAX not imported yet, the first program is made while JAX is imported, on a client
+    made before JAX (dynamics.executor): the environment then changes exactly as by ``import jax``
+    alone, and nothing reaches stderr (no XLA log lines)."""
+    by_jax, _ = environment_change("import jax", tmp_path)
+    by_us, stderr = environment_change(
+        """
+        import dynamics
+        from dynamics import Material, Pair, Sphere
+        silica = Material(E=7.2e10, nu=0.17, rho=2200.0)
+        pair = Pair(Sphere(5e-6, silica), Sphere(5e-6, silica), gamma=0.03)
+        dynamics.simulate_impact(pair, 1.0)
+        """,
+        tmp_path,
+    )
+    assert by_us == by_jax
+    assert stderr == ""

@@ -219,3 +219,48 @@ def test_unneeded_painters_are_ended_at_once(tmp_path):
     run_scene(scene, tmp_path / "out", progress=False, painters=painters)
     assert all(p.process.poll() is not None for p in painters)
     assert pngs(tmp_path / "out") == []
+
+
+def _blanks_made() -> int:
+    return sum(len(made) for made in figures._blanks.values())
+
+
+def test_figures_on_blanks_made_ahead_are_the_same_pixels(job, tmp_path):
+    """figures.prepare makes the figures' axes and ticks before the data; every figure drawn on
+    them is, pixel for pixel, the figure drawn on new ones, and each blank is used."""
+    import numpy as np
+    from PIL import Image
+
+    new, ahead = tmp_path / "new", tmp_path / "ahead"
+    new.mkdir()
+    ahead.mkdir()
+    figures.scene_figures(*job, new)
+    figures.prepare()
+    try:
+        figures.scene_figures(*job, ahead)
+        assert _blanks_made() == 0
+    finally:
+        figures._blanks.clear()
+    for name in figures.SCENE_FIGURES:
+        assert np.array_equal(
+            np.asarray(Image.open(new / name)), np.asarray(Image.open(ahead / name))
+        ), name
+
+
+@pytest.mark.skipif(os.name != "posix", reason="a pipe is polled on POSIX only")
+def test_the_painter_makes_blanks_only_until_the_job_comes(monkeypatch):
+    """While nothing has come on stdin it makes a blank for each scene figure; once the job is
+    there it makes none (they would hold up the drawing)."""
+    read, write = os.pipe()
+    with os.fdopen(read) as stdin, os.fdopen(write, "w") as parent:
+        monkeypatch.setattr(sys, "stdin", stdin)
+        try:
+            painter._prepare_while_waiting()
+            assert _blanks_made() == len(figures.SCENE_FIGURES)
+            figures._blanks.clear()
+            parent.write("the job")
+            parent.flush()
+            painter._prepare_while_waiting()
+            assert _blanks_made() == 0
+        finally:
+            figures._blanks.clear()

@@ -290,3 +290,14 @@ def test_the_console_command_ends_with_its_output_and_exit_code(tmp_path):
     head.stdout.close()
     _, stderr = head.communicate(timeout=600)
     assert b"Traceback" not in stderr and head.returncode == 1
+
+
+def test_version_prints_the_installed_version(capsys):
+    """``--version`` on stdout, as argparse's own action prints it, and exit status 0."""
+    import dynamics
+
+    with pytest.raises(SystemExit) as ended:
+        cli.main(["--version"])
+    assert ended.value.code == 0
+    assert capsys.readouterr().out == f"jkr-impact {dynamics.__version__}\n"
+    assert dynamics.__version__ != "0+unknown"  # the package is installed (pip install -e .)
