@@ -13,8 +13,10 @@ A cached entry can never give a wrong number or a crash:
 
 * its **key** hashes everything the program is made from: the source of every module of this
   package that a program can be traced from (all but the CLI, reports, figures and the like), the
-  versions of the libraries it is traced and compiled with, the solver settings and width, the CPU
-  (an executable is compiled for the host's instruction set) and ``XLA_FLAGS``;
+  versions of the libraries it is traced and compiled with and of Python, the solver settings and
+  width, JAX's settings that its trace depends on where they are not the defaults
+  (:func:`dynamics.executor.jax_settings`), the CPU (an executable is compiled for the host's
+  instruction set) and ``XLA_FLAGS``;
 * the **file** carries that key, its input and output shapes, the SHA-256 of its payload and the
   outputs of a fixed canary impact; on load each is checked, and the loaded executable must
   reproduce the canary bit for bit. Any mismatch, a truncated or foreign file, or any exception
@@ -30,6 +32,10 @@ A cached entry can never give a wrong number or a crash:
 
 The closed form that results are checked against is computed outside the cached program
 (:mod:`dynamics.program`), so a faulty program cannot pass its own check.
+
+A program that is not in the cache is compiled from the trace shipped with the package where
+there is one of the same :func:`trace_key` (:mod:`dynamics.shipped`: the default settings), else
+traced; either way it is then stored here.
 """
 
 from __future__ import annotations
@@ -38,6 +44,7 @@ import hashlib
 import json
 import os
 import platform
+import sys
 import tempfile
 import warnings
 from collections import Counter
@@ -117,14 +124,17 @@ def trace_key(name: str, identity: dict) -> str:
 
 
 def traced_from(name: str, identity: dict) -> dict:
-    """What the trace of a program depends on: ``name``, ``identity``, this cache's format, the
-    libraries' versions and the source of this package's traced modules."""
+    """What the trace of a program depends on: ``name``, ``identity`` (the program's settings,
+    width and client, and the JAX settings it is traced with: dynamics.executor.describe), this
+    cache's format, the libraries' versions, Python's and the source of this package's traced
+    modules."""
     return dict(
         format=FORMAT,
         name=name,
         identity=identity,
         libraries=_library_versions(),
         sources=_source_hash(),
+        python=f"{sys.version_info.major}.{sys.version_info.minor}",
     )
 
 

@@ -70,8 +70,10 @@ class _Version(argparse.Action):
     """``--version``: the installed version, looked up only when asked for (argparse's own
     version action takes the string when the parser is made, and the lookup costs ~20 ms)."""
 
-    def __init__(self, option_strings, dest, **kwargs):
-        super().__init__(option_strings, dest, nargs=0, help="show the version and exit")
+    def __init__(self, option_strings, dest, help="show the version and exit"):
+        super().__init__(
+            option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, nargs=0, help=help
+        )
 
     def __call__(self, parser, namespace, values, option_string=None):
         from . import __version__

@@ -16,7 +16,12 @@ This is the only module that brings JAX in for a simulation, and it owns three t
   ~0.05 ms (~0.27 ms with dense output: it is one kernel, :func:`dynamics.runtime.one_kernel`), so
   a short batch is cheaper one by one than through a wide program it would have to compile first.
 * **The program cache** (:mod:`dynamics.cache`): a compiled program is read from disk when a valid
-  entry exists and stored after it is compiled, each entry checked on load by a canary impact.
+  entry exists and stored after it is compiled, each entry checked on load by a canary impact. A
+  program not in the cache is compiled from its trace shipped with the package where there is one
+  (:mod:`dynamics.shipped`), without importing diffrax or tracing; else it is traced.
+
+A process's first program is made while JAX is imported (:func:`_beside_jax_import`): loading or
+compiling it needs only jaxlib, and the two overlap.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from __future__ import annotations
 import concurrent.futures
 import functools
 import os
+import sys
 import threading
 import time
 import warnings
@@ -85,7 +91,10 @@ def program(width: int, settings: Settings, notify: Callable[[str], None] | None
         found = _loaded.get((width, settings))
         if found is not None:
             return found
-        obtained = _beside_jax_import(functools.partial(_obtain, width, settings, notify))
+        made_with = jax_settings()  # (here: in the thread, JAX may be half imported)
+        obtained = _beside_jax_import(
+            functools.partial(_obtain, width, settings, notify, made_with)
+        )
         _loaded[(width, settings)] = obtained._replace(seconds=0.0, source="memory")
     return obtained
 
@@ -101,10 +110,15 @@ def _beside_jax_import(work: Callable[[], _Result]) -> _Result:
     compiling it needs only jaxlib (:func:`dynamics.runtime.compile_module`), and XLA's compile
     and deserialization release the GIL. So the program is made while JAX is imported, and only
     its first call (the cache's canary) waits for JAX. Returns what ``work`` returns, or raises
-    what it raised."""
+    what it raised.
+
+    A caller interrupted meanwhile (Ctrl-C) waits for the thread before it goes on (at most the
+    compile, ~1 s): a process that ended while the thread is inside XLA would abort."""
     if not runtime.known_cpu_only():
         return work()
-    runtime.target()  # made here, first: in the thread, JAX would already look half imported
+    # The client is made here, before the thread starts: made there, JAX would be half imported
+    # by then, known_cpu_only() would be False, and the client would wait for the whole import.
+    runtime.target()
     outcome: concurrent.futures.Future[_Result] = concurrent.futures.Future()
 
     def run() -> None:
@@ -113,10 +127,14 @@ def _beside_jax_import(work: Callable[[], _Result]) -> _Result:
         except BaseException as exc:  # handed to the caller, which raises it
             outcome.set_exception(exc)
 
-    # a daemon: a caller interrupted while it waits (Ctrl-C) need not wait for a compile to end
-    threading.Thread(target=run, name="jkr-impact program", daemon=True).start()
-    runtime.jax_module()
-    return outcome.result()
+    thread = threading.Thread(target=run, name="jkr-impact program")
+    thread.start()
+    try:
+        runtime.jax_module()
+        return outcome.result()
+    except BaseException:
+        thread.join()
+        raise
 
 
 _loaded: dict[tuple[int, Settings], Program] = {}
@@ -135,9 +153,10 @@ def shapes(width: int) -> list[tuple[int, ...]]:
     return [(width, len(INPUTS))]
 
 
-def describe(width: int, settings: Settings) -> dict:
+def describe(width: int, settings: Settings, made_with: dict[str, str]) -> dict:
     """What distinguishes the program of ``width`` and ``settings`` from the others, for its cache
-    key: its settings, shapes, columns and the client it is compiled for."""
+    key: its settings, shapes, columns, the client it is compiled for and the JAX settings it is
+    traced with (``made_with``, from :func:`jax_settings`)."""
     from .program import COLUMNS
 
     return dict(
@@ -146,13 +165,31 @@ def describe(width: int, settings: Settings) -> dict:
         inputs=list(shapes(width)[0]),
         columns=list(COLUMNS),
         backend=runtime.identity(),
+        jax_settings=made_with,
     )
 
 
-def _obtain(width: int, settings: Settings, notify) -> Program:
+def jax_settings() -> dict[str, str]:
+    """JAX's settings that a trace of the programs depends on, where they are not JAX's defaults
+    (``{}``: the defaults), for the program's key: a program traced with other settings is
+    another program.
+
+    Before JAX is imported nothing can have changed them but ``JAX_*`` environment variables
+    (``JAX_PLATFORMS`` aside, which picks a backend): those, as they are set. Once JAX is imported,
+    its trace context (:func:`dynamics.runtime.trace_context`), unless that is JAX's defaults as
+    recorded with the shipped traces (:func:`dynamics.shipped.default_trace_context`)."""
+    if "jax" not in sys.modules:
+        return {
+            k: v for k, v in os.environ.items() if k.startswith("JAX_") and k != "JAX_PLATFORMS"
+        }
+    context = runtime.trace_context()
+    return {} if context == shipped.default_trace_context() else context
+
+
+def _obtain(width: int, settings: Settings, notify, made_with: dict[str, str]) -> Program:
     from . import program as impact_program
 
-    described = describe(width, settings)
+    described = describe(width, settings, made_with)
     entry = cache.key("impact", described)
     start = time.perf_counter()
     loaded = cache.load(

@@ -124,18 +124,24 @@ def run_latency(out: str | Path, rounds: int = ROUNDS) -> str:
             rows.append(
                 (f"API, fresh process, warm cache: {label}", [py, "-c", _API, str(n)], warm)
             )
-        for _, argv, _env in rows[4:]:  # fill the warm cache once: every program the warm rows use
-            _timed(argv, warm)
+        for n in (0, 1000):  # the two programs shipped traced for the API (dynamics.shipped)
+            label = "first simulate_impact" if n == 0 else f"first simulate_impacts of {n}"
+            rows.append(
+                (f"API, fresh process, empty cache: {label}", [py, "-c", _API, str(n)], None)
+            )
+        for _, argv, env in rows[4:]:  # fill the warm cache once: every program the warm rows use
+            if env is warm:
+                _timed(argv, warm)
         best = {label: float("inf") for label, _, _ in rows}
         compiled: dict[str, str] = {}
         for r in range(rounds):
-            for label, argv, env in rows:
+            for i, (label, argv, env) in enumerate(rows):
                 seconds, printed = _timed(
-                    argv, env or dict(os.environ, JKR_IMPACT_CACHE=str(tmp / f"empty-{r}"))
+                    argv, env or dict(os.environ, JKR_IMPACT_CACHE=str(tmp / f"empty-{r}-{i}"))
                 )
                 best[label] = min(best[label], seconds)
                 if argv[1:2] == ["-c"] and argv[2] == _API:
-                    # programs compiled in the call: 0 on a warm cache
+                    # programs compiled in the call: 0 on a warm cache, 1 on an empty one
                     compiled[label] = printed.strip()
         # the median of 2000 calls in a fresh process, best of the rounds like every other row
         single = min(float(_timed([py, "-c", _SINGLE], warm)[1]) for _ in range(rounds))

@@ -23,6 +23,9 @@ which JAX's ``compiler_options`` cannot set), not in ``XLA_FLAGS``.
 Neither setting touches JAX's configuration, its default backend or the environment; the user's
 own JAX code runs as it would without this package. On a machine whose default JAX backend is not
 the CPU (a GPU), the programs are compiled for JAX's default client with its default options.
+Where JAX can have no backend but the CPU (:func:`known_cpu_only`: no plugin of another installed),
+the client is made without importing JAX, so that a program can be loaded or compiled while JAX is
+imported; it needs JAX only to be called.
 
 The client and its executables come from ``jaxlib.xla_client``, the layer below ``jax.jit``:
 ``make_cpu_client``, ``Client.compile_and_load``, ``LoadedExecutable.execute`` and the client's
@@ -90,14 +93,16 @@ def _make_target() -> Target:
     # imported (dynamics.executor), and XLA's C++ logging reads this when jaxlib is loaded
     # (without it, each client's two INFO lines reach stderr).
     os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "1")
-    from jaxlib import xla_client
-
-    if not known_cpu_only():
+    if not known_cpu_only():  # JAX first: a TPU's set-up must run before jaxlib is loaded
         jax = jax_module()
         if jax.default_backend() != "cpu":
+            from jaxlib import xla_client
+
             device = jax.devices()[0]
             options = xla_client.CompileOptions()
             return Target(device.client, device, options, dict(client="jax-default"))
+    from jaxlib import xla_client
+
     client: Any = xla_client.make_cpu_client(asynchronous=False)
     options = _with_backend_option(xla_client.CompileOptions(), OPTION, str(BYTES))
     return Target(
@@ -112,17 +117,38 @@ def known_cpu_only() -> bool:
     """Whether JAX can have no default backend but the CPU here, decided without importing JAX
     (~0.3 s), so that a program can be loaded or compiled while JAX is still being imported
     (:mod:`dynamics.executor`): JAX is not imported yet, ``JAX_PLATFORMS`` is unset or names the
-    CPU first, and no other backend is installed (no ``jax_plugins`` module or entry point, which
-    is how JAX finds a GPU's or another device's plugin, and no ``libtpu``). Where this is False,
-    JAX is asked for its default backend."""
+    CPU first, and no other backend can be found the ways JAX finds one (a ``jax_plugins`` module
+    or entry point, as a GPU's plugin is; ``libtpu``; a plugin or TPU library named in
+    ``PJRT_NAMES_AND_LIBRARY_PATHS`` or ``TPU_LIBRARY_PATH``). Where this is False, JAX is asked
+    for its default backend."""
     if "jax" in sys.modules:
         return False
     platforms = os.environ.get("JAX_PLATFORMS", "")
     if platforms:
         return platforms.split(",")[0].strip().lower() == "cpu"
-    if any(importlib.util.find_spec(name) is not None for name in ("jax_plugins", "libtpu")):
+    if any(os.environ.get(name) for name in ("PJRT_NAMES_AND_LIBRARY_PATHS", "TPU_LIBRARY_PATH")):
         return False
-    return not metadata.entry_points(group="jax_plugins")
+    return not _plugin_installed()
+
+
+@functools.cache
+def _plugin_installed() -> bool:
+    """Whether a JAX backend plugin or libtpu is installed (the installation does not change
+    while a process runs; the entry points' scan takes a few ms)."""
+    if any(importlib.util.find_spec(name) is not None for name in ("jax_plugins", "libtpu")):
+        return True
+    return bool(metadata.entry_points(group="jax_plugins"))
+
+
+def trace_context() -> dict[str, str]:
+    """The options of JAX's trace context (the settings its own jit cache keys on:
+    ``jax_scan3``, ``jax_default_matmul_precision``, ...) and their values (repr), as a trace of
+    this package's programs sees them (in float64)."""
+    from jax._src import config
+
+    with float64():
+        values = dict(zip(config.trace_context_names(), config.trace_context()))
+    return {name: repr(values[name]) for name in sorted(values) if name in config.config_states}
 
 
 def identity() -> dict:

@@ -9,14 +9,19 @@ package is made, and their StableHLO text is kept in ``dynamics/programs/``. A p
 no compiled program in the cache (:mod:`dynamics.cache`) compiles one of these instead of
 tracing it, and then caches the compiled program as usual.
 
-A shipped trace is used only where it is the trace this process would make. ``index.json`` lists
-each by its :func:`dynamics.cache.trace_key`: the same hash of the source of every traced module,
-the libraries' versions and the program's description (width, settings, columns, client) that
-the program cache keys on, without the CPU, which only the compilation depends on. A trace whose
-key is not this process's, or whose text does not match its SHA-256, is not used: the program is
-traced as it would be without it. ``tests/test_shipped.py`` traces every shipped program afresh
-and requires the same text; it fails while the shipped traces are stale (after an edit of a traced
-module), and ``python -m dynamics.shipped`` writes them anew.
+A shipped trace is used only where its key is this process's. ``index.json`` lists each by its
+:func:`dynamics.cache.trace_key`, the hash of what the program cache keys on but the CPU (which
+only the compilation depends on): the source of every traced module, the versions of the
+libraries and of Python, and the program's description (width, settings, columns, client, and
+JAX's settings that a trace depends on, :func:`dynamics.executor.jax_settings`: the traces are
+JAX's defaults'). A trace whose key is not this process's, or whose text does not match its
+SHA-256, is not used: the program is traced as it would be without it. What the key cannot see is
+what the cache cannot see either: a library outside its list (jaxtyping, say) of another version.
+
+``tests/test_shipped.py`` traces every shipped program afresh and requires the same text; it fails
+while the shipped traces are stale. Any edit of a traced module makes them stale, a comment's
+included (the key hashes the files): ``python -m dynamics.shipped`` then writes them anew, and
+leaves the files of traces that did not change as they were.
 """
 
 from __future__ import annotations
@@ -55,12 +60,33 @@ def module(entry: str) -> str | None:
     return text.decode()
 
 
+def default_trace_context() -> dict[str, str] | None:
+    """JAX's trace context with its defaults (:func:`dynamics.runtime.trace_context`), recorded
+    when the traces were written, if this process has that version of JAX; else None."""
+    index = _read_index()
+    recorded = index.get("jax_defaults")
+    if recorded is None or index.get("libraries", {}).get("jax") != _installed_jax():
+        return None
+    return recorded
+
+
+def _installed_jax() -> str:
+    from .cache import _library_versions
+
+    return _library_versions()["jax"]
+
+
 @functools.cache
-def _index() -> dict[str, dict]:
+def _read_index() -> dict:
     try:
-        programs = json.loads(INDEX.read_text())["programs"]
-    except (OSError, ValueError, KeyError, TypeError):
+        index = json.loads(INDEX.read_text())
+    except (OSError, ValueError):
         return {}
+    return index if isinstance(index, dict) else {}
+
+
+def _index() -> dict[str, dict]:
+    programs = _read_index().get("programs")
     return programs if isinstance(programs, dict) else {}
 
 
@@ -75,12 +101,14 @@ def write() -> list[Path]:
     from . import executor, runtime
     from . import program as impact_program
 
+    if executor.jax_settings():
+        raise RuntimeError("the shipped traces are traced with JAX's defaults: unset JAX_*")
     if runtime.target().settings["client"] != "own-cpu":
         raise RuntimeError("the shipped traces are those of the CPU client (dynamics.runtime)")
     FOLDER.mkdir(exist_ok=True)
     programs, written = {}, []
     for width, settings in PROGRAMS:
-        describe = executor.describe(width, settings)
+        describe = executor.describe(width, settings, {})
         text = runtime.lower(impact_program.jitted(), executor.shapes(width), settings=settings)
         name = _file_name(width, settings)
         path = FOLDER / name
@@ -97,10 +125,11 @@ def write() -> list[Path]:
         "written by `python -m dynamics.shipped`",
         libraries=made_from["libraries"],
         sources=made_from["sources"],
+        jax_defaults=runtime.trace_context(),  # (JAX is imported by now, with its defaults)
         programs=programs,
     )
     INDEX.write_text(json.dumps(index, indent=1, sort_keys=True) + "\n")
-    _index.cache_clear()
+    _read_index.cache_clear()
     return [*written, INDEX]
 
 

@@ -49,14 +49,18 @@ def test_quick_benchmark_writes_tables_and_a_figure(tmp_path):
 @pytest.mark.slow
 def test_the_latency_benchmark_times_every_row_and_compiles_nothing_on_a_warm_cache(tmp_path):
     """`jkr-impact bench --latency` (one round): every row timed, the API rows load all their
-    programs from the warm cache, and both files are written."""
+    programs from the warm cache and compile one on an empty cache, and both files are
+    written."""
     from dynamics.latency import run_latency
 
     table = run_latency(tmp_path, rounds=1)
     data = json.loads((tmp_path / "latency.json").read_text())
     assert (tmp_path / "latency.md").read_text().endswith(table)
     seconds = data["seconds"]
-    assert len(seconds) == 11 and all(math.isfinite(s) and s > 0 for s in seconds.values())
-    assert set(data["compiled"].values()) == {"0"} and len(data["compiled"]) == 5
+    assert len(seconds) == 13 and all(math.isfinite(s) and s > 0 for s in seconds.values())
+    compiled = data["compiled"]
+    assert len(compiled) == 7
+    assert {n for label, n in compiled.items() if "warm cache" in label} == {"0"}
+    assert {n for label, n in compiled.items() if "empty cache" in label} == {"1"}
     assert math.isfinite(data["single_impact_seconds"]) and data["single_impact_seconds"] > 0
     assert "Floor measured with jax" in table

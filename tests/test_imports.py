@@ -4,6 +4,7 @@ host process as it was: its JAX options, environment and working folder (dynamic
 Each case is a fresh process, which reports the heavy modules it ended up with."""
 
 import json
+import os
 import subprocess
 import sys
 import textwrap
@@ -138,8 +139,14 @@ def environment_change(code: str, tmp_path) -> tuple[dict, str]:
                           for k in before.keys() | after.keys() if before.get(k) != after.get(k)}))
     """)
     )
+    env = {k: v for k, v in os.environ.items() if k != "TF_CPP_MIN_LOG_LEVEL"}  # as JAX finds it
     done = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path, timeout=300
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+        env=env,
     )
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout.splitlines()[-1]), done.stderr

@@ -16,15 +16,17 @@ from dynamics.settings import Settings
 
 
 def entry(width, settings):
-    return cache.trace_key("impact", executor.describe(width, settings))
+    """The trace key of a program in this process."""
+    return cache.trace_key("impact", executor.describe(width, settings, executor.jax_settings()))
 
 
 def same_environment() -> bool:
-    """Whether this process traces as the shipped traces were traced: the same library versions
-    and the package's own CPU client (on a GPU the programs differ)."""
+    """Whether this process traces as the shipped traces were traced: the same library versions,
+    JAX's default settings and the package's own CPU client (on a GPU the programs differ)."""
     index = json.loads(shipped.INDEX.read_text())
     return (
         index["libraries"] == cache.traced_from("impact", {})["libraries"]
+        and executor.jax_settings() == {}
         and runtime.target().settings["client"] == "own-cpu"
     )
 
@@ -78,7 +80,7 @@ def test_a_damaged_shipped_trace_is_not_used(tmp_path, monkeypatch, damage):
     shutil.copytree(shipped.FOLDER, folder)
     monkeypatch.setattr(shipped, "FOLDER", folder)
     monkeypatch.setattr(shipped, "INDEX", folder / "index.json")
-    shipped._index.cache_clear()
+    shipped._read_index.cache_clear()
     try:
         key = entry(1, Settings())
         found = shipped.module(key)
@@ -101,45 +103,120 @@ def test_a_damaged_shipped_trace_is_not_used(tmp_path, monkeypatch, damage):
             target.unlink()
         else:
             (folder / "index.json").write_text('{"programs": ')
-        shipped._index.cache_clear()
+        shipped._read_index.cache_clear()
         assert shipped.module(key) is None
     finally:
-        shipped._index.cache_clear()
+        shipped._read_index.cache_clear()
 
 
-def python(code: str, **env) -> subprocess.CompletedProcess:
+def test_a_trace_under_other_jax_settings_is_not_used():
+    """JAX's settings that a trace depends on (its trace context) are in the key: under another
+    one, as inside ``jax.numpy_rank_promotion("raise")``, no shipped trace is found."""
+    import jax
+
+    key = entry(1, Settings())
+    with jax.numpy_rank_promotion("raise"):
+        assert executor.jax_settings()["jax_numpy_rank_promotion"] == "'raise'"
+        assert entry(1, Settings()) != key
+        assert shipped.module(entry(1, Settings())) is None
+
+
+def python(code: str, unset: tuple[str, ...] = (), **env) -> subprocess.CompletedProcess:
+    """``code`` in a fresh process, with the variables ``env`` set and ``unset`` removed."""
     return subprocess.run(
         [sys.executable, "-c", textwrap.dedent(code)],
         capture_output=True,
         text=True,
         timeout=300,
-        env=dict(os.environ, **env),
+        env={k: v for k, v in dict(os.environ, **env).items() if k not in unset},
     )
+
+
+def test_jax_settings_are_the_defaults_before_and_after_importing_jax():
+    """Without JAX_* variables the settings are ``{}`` before JAX is imported and after, so the
+    command line's cache entries serve a program that imported JAX first, and back; a JAX_*
+    variable is in them before JAX is imported."""
+    done = python(
+        """
+        import json, os
+        from dynamics import executor
+        before = executor.jax_settings()
+        os.environ["JAX_SCAN3"] = "1"
+        variable = executor.jax_settings()
+        del os.environ["JAX_SCAN3"]
+        import jax
+        print(json.dumps([before, variable, executor.jax_settings()]))
+        """,
+        JAX_PLATFORMS="cpu",
+    )
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout) == [{}, {"JAX_SCAN3": "1"}, {}]
+
+
+@pytest.mark.slow
+def test_a_jax_variable_that_changes_the_trace_means_tracing():
+    """JAX_SCAN3=1 changes the trace: a process with it traces its program (the shipped trace is
+    not used) and keeps it under a key of its own."""
+    done = python(
+        """
+        import json
+        import dynamics
+        from dynamics import Material, Pair, Sphere, cache
+        silica = Material(E=7.2e10, nu=0.17, rho=2200.0)
+        pair = Pair(Sphere(5e-6, silica), Sphere(5e-6, silica), gamma=0.03)
+        dynamics.simulate_impact(pair, 0.1)
+        print(json.dumps([cache.stats["traced"], cache.stats["compiled"]]))
+        """,
+        JKR_IMPACT_CACHE="off",
+        JAX_SCAN3="1",
+    )
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout) == [1, 1]
+
+
+_CHOICES = """
+import os, sys
+from dynamics import runtime
+os.environ["JAX_PLATFORMS"] = "cuda,cpu"
+other = runtime.known_cpu_only()
+os.environ["JAX_PLATFORMS"] = "cpu"
+cpu = runtime.known_cpu_only()
+del os.environ["JAX_PLATFORMS"]
+os.environ["PJRT_NAMES_AND_LIBRARY_PATHS"] = "gpu:/opt/plugin.so"
+named = runtime.known_cpu_only()
+del os.environ["PJRT_NAMES_AND_LIBRARY_PATHS"]
+plain = runtime.known_cpu_only()
+runtime.target()
+print(other, cpu, named, plain, "jax" in sys.modules)
+"""
 
 
 def test_the_cpu_client_is_chosen_without_importing_jax():
     """No JAX plugin installed and JAX_PLATFORMS unset or naming the CPU: the client is made
-    without JAX; JAX_PLATFORMS naming another platform first: JAX is asked."""
-    done = python(
-        """
-        import os, sys
-        from dynamics import runtime
-        os.environ["JAX_PLATFORMS"] = "cuda,cpu"
-        other = runtime.known_cpu_only()
-        os.environ["JAX_PLATFORMS"] = "cpu"
-        cpu = runtime.known_cpu_only()
-        del os.environ["JAX_PLATFORMS"]
-        plain = runtime.known_cpu_only()
-        runtime.target()
-        print(other, cpu, plain, "jax" in sys.modules)
-        """
-    )
+    without JAX; JAX_PLATFORMS naming another platform first, or a plugin library named: JAX is
+    asked."""
+    done = python(_CHOICES, unset=("TF_CPP_MIN_LOG_LEVEL",))  # as JAX finds it
     assert done.returncode == 0, done.stderr
-    plugins = any(
-        __import__("importlib").util.find_spec(name) for name in ("jax_plugins", "libtpu")
-    )
-    assert done.stdout.split() == ["False", "True", str(not plugins), str(plugins)]
+    if shipped_plugins():
+        pytest.skip("a JAX plugin is installed here")
+    assert done.stdout.split() == ["False", "True", "False", "True", "False"]
     assert done.stderr == ""  # XLA's INFO lines of a client made before JAX's import: none
+
+
+def test_an_installed_plugin_means_asking_jax(tmp_path):
+    """A ``jax_plugins`` package on the path (how a GPU's plugin is installed): not known to be
+    CPU only, so JAX is imported and asked for its default backend."""
+    (tmp_path / "jax_plugins").mkdir()
+    done = python(_CHOICES, PYTHONPATH=str(tmp_path))
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True", "False", "False", "True"]
+
+
+def shipped_plugins() -> bool:
+    """Whether this machine has a JAX plugin (then the client is JAX's to choose)."""
+    import importlib.util
+
+    return any(importlib.util.find_spec(name) for name in ("jax_plugins", "libtpu"))
 
 
 @pytest.mark.slow
@@ -200,8 +277,10 @@ def test_a_failure_while_jax_is_imported_reaches_the_caller():
     done = python(
         """
         import dynamics
+        import threading
         from dynamics import Material, Pair, Sphere, executor
         def fail(*args):
+            assert threading.current_thread().name == "jkr-impact program"  # beside the import
             raise ZeroDivisionError("made to fail")
         executor._obtain = fail
         silica = Material(E=7.2e10, nu=0.17, rho=2200.0)
