@@ -72,7 +72,7 @@ class Program(NamedTuple):
 
     call: runtime.Executable
     width: int
-    seconds: float  # to compile or load it
+    seconds: float  # to compile or load it (less any wait for JAX's import: _Clock)
     source: str  # "compiled", "loaded" (from the disk cache) or "memory" (earlier in this process)
 
 
@@ -191,14 +191,16 @@ def _obtain(width: int, settings: Settings, notify, made_with: dict[str, str]) -
 
     described = describe(width, settings, made_with)
     entry = cache.key("impact", described)
-    start = time.perf_counter()
+    clock = _Clock()
     loaded = cache.load(
         entry,
         described,
-        functools.partial(_check_loaded, shapes=shapes(width), width=width, settings=settings),
+        functools.partial(
+            _check_loaded, shapes=shapes(width), width=width, settings=settings, clock=clock
+        ),
     )
     if loaded is not None:
-        return Program(loaded, width, time.perf_counter() - start, "loaded")
+        return Program(loaded, width, clock.seconds(), "loaded")
     if notify is not None:
         plural = "s" if width > 1 else ""
         dense = ", with trajectories" if settings.samples else ""
@@ -209,11 +211,12 @@ def _obtain(width: int, settings: Settings, notify, made_with: dict[str, str]) -
         )
     text = shipped.module(cache.trace_key("impact", described))
     if text is None:  # not a default program, or the shipped trace is not this process's
+        clock.wait_for_jax()
         text = runtime.lower(impact_program.jitted(), shapes(width), settings=settings)
         cache.stats["traced"] += 1
     compiled = runtime.compile_module(text, shapes(width))
     cache.stats["compiled"] += 1
-    seconds = time.perf_counter() - start
+    seconds = clock.seconds()
     if cache.directory() is not None:
         try:
             cache.store(
@@ -231,12 +234,32 @@ def _obtain(width: int, settings: Settings, notify, made_with: dict[str, str]) -
     return Program(compiled, width, seconds, "compiled")
 
 
+class _Clock:
+    """The seconds a program takes to make, less any wait for JAX's import: a program made while
+    JAX is imported (:func:`_beside_jax_import`) waits for it before its first call, and that
+    time is the import's, not the program's."""
+
+    def __init__(self) -> None:
+        self.start = time.perf_counter()
+        self.waited = 0.0
+
+    def wait_for_jax(self) -> None:
+        """Import JAX, or wait for the thread that imports it (at once if it is imported)."""
+        before = time.perf_counter()
+        runtime.jax_module()
+        self.waited += time.perf_counter() - before
+
+    def seconds(self) -> float:
+        return time.perf_counter() - self.start - self.waited
+
+
 def _check_loaded(
-    payload: bytes, header: dict, *, shapes, width: int, settings: Settings
+    payload: bytes, header: dict, *, shapes, width: int, settings: Settings, clock: _Clock
 ) -> runtime.Executable:
     """Deserialize a cached program and run the canary: it must give the recorded outputs
     exactly."""
     loaded = runtime.deserialize(payload, shapes)
+    clock.wait_for_jax()  # (the call needs JAX's array types)
     got = _outputs(loaded, width, settings)
     recorded = header["canary"]
     if len(got) != len(recorded) or not all(

@@ -294,3 +294,14 @@ def test_a_failure_while_jax_is_imported_reaches_the_caller():
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "raised made to fail"
+
+
+def test_the_wait_for_jax_is_not_counted_as_the_programs_time(monkeypatch):
+    """A program made beside JAX's import waits for it before its first call; the seconds it
+    reports (the "compile" of a run's summary) leave that wait out."""
+    import time
+
+    clock = executor._Clock()
+    monkeypatch.setattr(runtime, "jax_module", lambda: time.sleep(0.5))
+    clock.wait_for_jax()
+    assert clock.waited >= 0.5 and clock.seconds() < 0.25
