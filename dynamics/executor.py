@@ -91,7 +91,7 @@ def program(width: int, settings: Settings, notify: Callable[[str], None] | None
         found = _loaded.get((width, settings))
         if found is not None:
             return found
-        made_with = jax_settings()  # (here: in the thread, JAX may be half imported)
+        made_with = jax_settings()  # here, not in the thread, by when JAX may be half imported
         obtained = _beside_jax_import(
             functools.partial(_obtain, width, settings, notify, made_with)
         )
