@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -18,16 +18,6 @@ if TYPE_CHECKING:
 
     from .jkr import JKRConstants
     from .results import ImpactResult, Trajectory
-
-
-class RestitutionPoints(Protocol):
-    """What :func:`restitution` draws: a batch result, or the points a streamed sweep picked."""
-
-    @property
-    def v_impact(self) -> np.ndarray: ...
-
-    @property
-    def e_n(self) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -52,12 +42,10 @@ class Layout(NamedTuple):
 ONE_PANEL = Layout((6.4, 4.8))
 TWO_PANELS = Layout((6.4, 6.4), (2, 1), sharex=True)
 
-#: The figures of a scene run, in the order they are listed, and their layouts.
+#: The figures of a scene run, in the order they are listed, and their layouts; and the same
+#: figures, the costliest to draw first (measured).
 SCENE_FIGURES = ("force_approach.png", "restitution.png", "time_history.png", "energy.png")
 LAYOUTS = dict(zip(SCENE_FIGURES, (ONE_PANEL, ONE_PANEL, TWO_PANELS, ONE_PANEL)))
-
-
-#: The same, the costliest to draw first (measured).
 BY_COST = ("time_history.png", "force_approach.png", "restitution.png", "energy.png")
 
 #: Ticks made ahead on each axis of a blank figure: the figures here use 8 to 11.
@@ -160,7 +148,7 @@ def force_approach(
     _save(fig, path)
 
 
-def restitution(pair: Pair, result: RestitutionPoints, separation: str, path: Path) -> None:
+def restitution(pair: Pair, result: Points, separation: str, path: Path) -> None:
     """e_n against v_s/v_ni: the closed form (8.122, Fig. 8.22) and the integrated impacts."""
     v_stick = jkr.sticking_velocity(pair, separation)
     x = np.linspace(0.0, 1.0, 400)
@@ -287,8 +275,8 @@ def time_unit(span: float) -> tuple[str, float]:
 
 
 def _save(fig: Figure, path: Path) -> None:
-    # zlib's fastest level: the PNG encoder's ~17 ms a figure becomes ~12 ms, the files ~8 %
-    # larger (measured)
+    # zlib's fastest level: the PNG encoder's ~17 ms a figure becomes ~12 ms, the same pixels
+    # (the files came out 6-9 % smaller here, measured)
     fig.savefig(path, dpi=120, pil_kwargs={"compress_level": 1})
 
 
@@ -302,7 +290,7 @@ def shares(count: int, names: Sequence[str] = SCENE_FIGURES) -> list[tuple[str, 
 
 def scene_figures(
     pair: Pair,
-    result: RestitutionPoints,
+    result: Points,
     representatives: Sequence[ImpactResult],
     separation: str,
     folder: Path,

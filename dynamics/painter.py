@@ -3,8 +3,8 @@
 matplotlib's import (~0.35 s) and the drawing (~0.4 s for the four scene figures) were most of a
 warm default run. A painter started at the beginning of the run imports matplotlib while the run
 computes, on another core, makes the figures' blank axes while it waits, and the run hands it the
-figures' data at the end. It is a plain
-interpreter running :func:`serve` (multiprocessing would import the caller's main module again).
+figures' data at the end. It is a plain interpreter running :func:`serve` (multiprocessing would
+import the caller's main module again).
 
 Once the data is there the run only waits, so the painter shares the figures out between the
 cores it may use: it forks a copy of itself for each share but its own (a fork of a process that

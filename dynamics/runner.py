@@ -220,10 +220,8 @@ def _run(
             folder.commit()
         phases.close()
     finally:
-        try:
-            painter.close_all(
-                painters
-            )  # first: a painter may still be writing into the staging folder
+        try:  # the painters first: one may still be writing into the staging folder
+            painter.close_all(painters)
         finally:  # (even if a second Ctrl-C comes while the painters are ended)
             if folder is not None:
                 folder.discard()

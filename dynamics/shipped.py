@@ -65,15 +65,12 @@ def default_trace_context() -> dict[str, str] | None:
     when the traces were written, if this process has that version of JAX; else None."""
     index = _read_index()
     recorded = index.get("jax_defaults")
-    if recorded is None or index.get("libraries", {}).get("jax") != _installed_jax():
+    if (
+        recorded is None
+        or index.get("libraries", {}).get("jax") != cache._library_versions()["jax"]
+    ):
         return None
     return recorded
-
-
-def _installed_jax() -> str:
-    from .cache import _library_versions
-
-    return _library_versions()["jax"]
 
 
 @functools.cache
