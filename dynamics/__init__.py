@@ -5,7 +5,7 @@ force is Fc = 3·pi·gamma·R* (Johnson, Kendall & Roberts 1971; the work of adh
 the approach alpha is positive in compression and the force Fn positive when repulsive.
 
 Importing the package is cheap: every name below is loaded on first use (PEP 562), and JAX is
-imported only when a simulation is asked for (:mod:`dynamics.executor`). The closed form, the
+imported only when a simulation is asked for (:mod:`dynamics.engine.executor`). The closed form, the
 bodies and the scenes need numpy alone.
 """
 
@@ -16,11 +16,11 @@ from typing import Any
 
 #: Public name -> the submodule that defines it.
 _EXPORTS = {
-    **dict.fromkeys(("Material", "Sphere", "Wall", "Pair"), "bodies"),
-    "ImpactOutcomes": "results",
+    **dict.fromkeys(("Material", "Sphere", "Wall", "Pair"), "physics.bodies"),
+    "ImpactOutcomes": "physics.results",
     **dict.fromkeys(
         ("ImpactResult", "IntegrationError", "Trajectory", "simulate_impact", "simulate_impacts"),
-        "impact",
+        "simulation.impact",
     ),
     **dict.fromkeys(
         (
@@ -34,17 +34,18 @@ _EXPORTS = {
             "approach",
             "pressure",
             "restitution",
-            "sticking_velocity",
             "work_of_separation",
         ),
-        "jkr",
+        "physics.jkr",
     ),
-    **dict.fromkeys(("Scene", "SceneError", "load_scene", "parse_scene"), "scene"),
-    "Damping": "damping",
-    "InputError": "validation",
+    "sticking_velocity": "simulation.sticking",
+    **dict.fromkeys(("Scene", "SceneError", "load_scene", "parse_scene"), "app.scene"),
+    "Damping": "physics.damping",
+    "InputError": "physics.validation",
 }
-#: Submodules reachable as attributes without an explicit import.
-_SUBMODULES = ("cache", "hamaker", "materials", "oblique", "regime")
+#: Submodules reachable as attributes without an explicit import (their documented paths, kept by
+#: the small modules of the same names beside this file).
+_SUBMODULES = ("cache", "hamaker", "jkr", "materials", "oblique", "regime", "results", "damping")
 
 __all__ = [*_EXPORTS, *_SUBMODULES]
 
@@ -52,7 +53,7 @@ __all__ = [*_EXPORTS, *_SUBMODULES]
 def __getattr__(name: str) -> Any:
     value: Any
     if name == "__version__":  # looked up on first use: importlib.metadata alone takes ~20 ms
-        value = _installed_version()
+        value = importlib.import_module(".engine.provenance", __name__).installed_version()
     elif name in _EXPORTS:
         value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
     elif name in _SUBMODULES:
@@ -61,15 +62,6 @@ def __getattr__(name: str) -> Any:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     globals()[name] = value  # later lookups skip this function
     return value
-
-
-def _installed_version() -> str:
-    from importlib import metadata
-
-    try:
-        return metadata.version("jkr-impact")
-    except metadata.PackageNotFoundError:  # a source tree that was never installed
-        return "0+unknown"
 
 
 def __dir__() -> list[str]:

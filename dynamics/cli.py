@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
 if TYPE_CHECKING:
-    from .painter import Painter
+    from .app.painter import Painter
 
 DEFAULT_OUT = "jkr-impact-output"
 DEFAULT_HAMAKER = "SiO2:silica:vacuum"
@@ -166,7 +166,9 @@ def main(argv: list[str] | None = None) -> int:
         from importlib import resources
 
         print(
-            resources.files("dynamics").joinpath("scenes/default.toml").read_text(encoding="utf-8"),
+            resources.files("dynamics.app")
+            .joinpath("scenes/default.toml")
+            .read_text(encoding="utf-8"),
             end="",
         )
         return 0
@@ -174,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     # overlaps the loading of the scene and the integration (closed by the run, or below)
     painters: list[Painter] = []
     if args.command in (None, "run"):  # a scene run, which may write figures
-        from . import painter
+        from .app import painter
 
         painters = painter.start()
     try:
@@ -185,8 +187,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(args: argparse.Namespace, painters: list[Painter]) -> int:
-    from .scene import SceneError, default_scene, load_scene
-    from .validation import InputError
+    from .app.scene import SceneError, default_scene, load_scene
+    from .physics.validation import InputError
 
     if args.command == "fmu":
         from fmu import BuildError, build_fmu
@@ -198,7 +200,7 @@ def _main(args: argparse.Namespace, painters: list[Painter]) -> int:
             return 1
         return 0
     if args.command == "lammps":
-        from .lammps_check import run_check
+        from .peers.lammps_check import run_check
 
         try:
             result = run_check(args.pair_coeff, args.radius, args.density, args.speed, args.dt)
@@ -210,11 +212,11 @@ def _main(args: argparse.Namespace, painters: list[Painter]) -> int:
     if args.command == "bench":
         out = args.out or "benchmark"
         if args.latency:
-            from .latency import run_latency
+            from .bench.latency import run_latency
 
             print(run_latency(out), end="")
             return 0
-        from .benchmark import run_benchmark
+        from .bench.benchmark import run_benchmark
 
         run_benchmark(out, quick=args.quick)
         print((Path(out) / "benchmark.md").read_text(), end="")
@@ -223,7 +225,7 @@ def _main(args: argparse.Namespace, painters: list[Painter]) -> int:
     try:
         scene = load_scene(args.scene) if getattr(args, "scene", None) else default_scene()
         if args.command == "figures":
-            from . import hamaker
+            from .physics import hamaker
 
             if args.hamaker is None:
                 print(
@@ -238,13 +240,13 @@ def _main(args: argparse.Namespace, painters: list[Painter]) -> int:
         return 2
     out = Path(args.out or DEFAULT_OUT)
     if args.command == "figures":
-        from .figures import seed_figures
+        from .app.figures import seed_figures
 
         for path in seed_figures(scene.pair, A, scene.separation, out):
             print(path)
         return 0
-    from .report import regime_warning
-    from .runner import run_scene
+    from .app.report import regime_warning
+    from .app.runner import run_scene
 
     warning = regime_warning(scene.pair)
     if warning:  # a warning, on stderr: stdout holds the results
@@ -252,7 +254,7 @@ def _main(args: argparse.Namespace, painters: list[Painter]) -> int:
     client = None
     try:
         if getattr(args, "scheduler", None):
-            from .distributed import connect
+            from .engine.distributed import connect
 
             client = connect(args.scheduler)
         run = run_scene(

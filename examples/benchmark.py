@@ -6,7 +6,7 @@ Run: .venv/bin/python examples/benchmark.py [OUT_DIR] [--quick]
 
 import sys
 
-from dynamics.benchmark import run_benchmark
+from dynamics.bench.benchmark import run_benchmark
 
 if (
     __name__ == "__main__"

@@ -9,17 +9,18 @@ from pathlib import Path
 
 import numpy as np
 
-from dynamics import Damping, jkr, simulate_impact
-from dynamics.benchmark import default_pair
-from dynamics.damping import eta_for_beta
-from dynamics.figures import energy_budget, restitution_with_damping
-from dynamics.sticking import restitution_curves
+from dynamics import Damping, simulate_impact
+from dynamics.app.figures import energy_budget, restitution_with_damping
+from dynamics.bench.benchmark import default_pair
+from dynamics.physics import jkr
+from dynamics.physics.damping import eta_for_beta
+from dynamics.simulation.sticking import restitution_curves
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "damping-figures")
 out.mkdir(parents=True, exist_ok=True)
 pair, rule, model = default_pair(), "alpha_s", "viscoelastic"
 v_s = float(jkr.sticking_velocity(pair, rule))
-# the eta_n for which c~ = s^2 at 3 v_s (dynamics.damping), and fractions of it
+# the eta_n for which c~ = s^2 at 3 v_s (dynamics.physics.damping), and fractions of it
 unit = eta_for_beta(model, 1.0, pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, 3.0 * v_s)
 dampings = {
     f"eta_n = {b * unit:.3g} 1/(m s)": Damping(model, b * unit) for b in (0.0, 0.02, 0.05, 0.1, 0.2)

@@ -8,8 +8,9 @@ import sys
 from pathlib import Path
 
 import dynamics
-from dynamics import Pair, Sphere, hamaker, materials, oblique
-from dynamics.figures import seed_figures
+from dynamics import Pair, Sphere
+from dynamics.app.figures import seed_figures
+from dynamics.physics import hamaker, materials, oblique
 
 silica = materials.material("silica")
 A = hamaker.hamaker("SiO2", "silica", "vacuum")
@@ -17,7 +18,7 @@ pair = Pair(Sphere(5e-6, silica), Sphere(5e-6, silica), gamma=hamaker.surface_en
 c = dynamics.jkr_constants(pair)
 print(
     f"gamma from Table 8.2 and (8.113): {pair.gamma:.4g} J/m^2; Fc = {c.Fc:.4g} N; "
-    f"regime: {dynamics.regime.regime(pair)}"
+    f"regime: {dynamics.physics.regime.regime(pair)}"
 )
 peel = oblique.savkoor_briggs(pair, Fn=0.0, Ft=0.5 * oblique.critical_tangential_force(pair, 0.0))
 print(

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from dynamics.settings import DEFAULTS, TOLERANCE
+from dynamics.numerics.settings import DEFAULTS, TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -204,7 +204,7 @@ UNITS = {
 
 def c_header() -> str:
     """``jkr_variables.h``: the value references as C constants, and the tolerance range (one
-    definition with the Python API: dynamics.settings)."""
+    definition with the Python API: dynamics.numerics.settings)."""
     lines = [
         "/* Generated from fmu/variables.py: value references of the JKRImpact FMU. */",
         "#ifndef JKR_VARIABLES_H",

@@ -6,7 +6,7 @@ import tempfile
 import pytest
 from hypothesis import HealthCheck, settings
 
-from dynamics.bodies import Material, Pair, Sphere, Wall
+from dynamics.physics.bodies import Material, Pair, Sphere, Wall
 
 # The suite's own program cache, empty at its start (tests/test_cache.py points it elsewhere too):
 # a test must not pass because a program happened to be in the user's cache.

@@ -1,5 +1,5 @@
-"""Scalar scipy versions of the vectorised closed forms in dynamics.jkr, kept as test oracles:
-Brent's method for the maximum compression and adaptive Gauss–Kronrod (QUADPACK's algebraic
+"""Scalar scipy versions of the vectorised closed forms in dynamics.physics.jkr, kept as test
+oracles: Brent's method for the maximum compression and adaptive Gauss–Kronrod (QUADPACK's algebraic
 weight) for the contact time."""
 
 from __future__ import annotations
@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 from scipy import integrate, optimize
 
-from dynamics import branch, jkr
-from dynamics.bodies import Pair
-from dynamics.scaling import impact_scales
+from dynamics.physics import branch, jkr
+from dynamics.physics.bodies import Pair
+from dynamics.physics.scaling import impact_scales
 
 
 def max_compression_s(kappa: float, v0: float) -> float:

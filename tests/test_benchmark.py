@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from dynamics.benchmark import run_benchmark
+from dynamics.bench.benchmark import run_benchmark
 
 
 @pytest.mark.slow
@@ -51,7 +51,7 @@ def test_the_latency_benchmark_times_every_row_and_compiles_nothing_on_a_warm_ca
     """`jkr-impact bench --latency` (one round): every row timed, the API rows load all their
     programs from the warm cache and compile one on an empty cache, and both files are
     written."""
-    from dynamics.latency import run_latency
+    from dynamics.bench.latency import run_latency
 
     table = run_latency(tmp_path, rounds=1)
     data = json.loads((tmp_path / "latency.json").read_text())

@@ -2,8 +2,8 @@ import math
 
 import pytest
 
-from dynamics.bodies import Material, Pair, Sphere, Wall
-from dynamics.validation import InputError
+from dynamics.physics.bodies import Material, Pair, Sphere, Wall
+from dynamics.physics.validation import InputError
 
 from .conftest import SILICA, STEEL
 

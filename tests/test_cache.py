@@ -1,5 +1,5 @@
-"""The program cache (dynamics.cache) never gives a wrong number or a crash: every fault injected
-into it ends in the numbers of a run without a cache, or in the cache being skipped with a
+"""The program cache (dynamics.engine.cache) never gives a wrong number or a crash: every fault
+injected into it ends in the numbers of a run without a cache, or in the cache being skipped with a
 warning."""
 
 import json
@@ -11,7 +11,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from dynamics import cache, executor, jkr, simulate_impact, simulate_impacts
+from dynamics import simulate_impact, simulate_impacts
+from dynamics.engine import cache, executor, provenance
+from dynamics.physics import jkr
 
 FIELDS = ("e_n", "v_rebound", "energy_loss", "contact_time", "alpha_max", "steps", "de_n", "dW")
 
@@ -62,10 +64,10 @@ def fresh_process_memory():
 def test_a_damped_programs_canary_is_damped():
     """The canary a cached damped program must reproduce runs with damping (beta = 0.1), so a
     program whose damping term is wrong cannot pass it."""
-    from dynamics import executor
-    from dynamics.damping import dimensionless_coefficient
-    from dynamics.scaling import impact_scales
-    from dynamics.settings import Settings
+    from dynamics.engine import executor
+    from dynamics.numerics.settings import Settings
+    from dynamics.physics.damping import dimensionless_coefficient
+    from dynamics.physics.scaling import impact_scales
 
     assert executor.canary(Settings())[-1] == 0.0
     for model in ("velocity", "mass_velocity", "viscoelastic"):
@@ -202,10 +204,10 @@ def test_a_cache_off_compiles_and_stores_nothing(silica_pair, tmp_path, monkeypa
 def test_the_key_covers_settings_sources_and_libraries(monkeypatch):
     base = cache.key("impact", {"width": 1})
     assert cache.key("impact", {"width": 16}) != base
-    monkeypatch.setattr(cache, "_source_hash", lambda: "another source")
+    monkeypatch.setattr(provenance, "source_hash", lambda *layers: "another source")
     assert cache.key("impact", {"width": 1}) != base
     monkeypatch.undo()
-    monkeypatch.setattr(cache, "_library_versions", lambda: {"jax": "0.0"})
+    monkeypatch.setattr(provenance, "library_versions", lambda: {"jax": "0.0"})
     assert cache.key("impact", {"width": 1}) != base
     monkeypatch.undo()
     monkeypatch.setattr(cache, "_cpu_identity", lambda: "another CPU")

@@ -1,5 +1,6 @@
-"""The closed form (dynamics.jkr), checked against the force law by independent means: numerical
-derivatives, quadrature of the printed integrals, and the printed constants where they hold."""
+"""The closed form (dynamics.physics.jkr), checked against the force law by independent means:
+numerical derivatives, quadrature of the printed integrals, and the printed constants where they
+hold."""
 
 import warnings
 
@@ -7,9 +8,9 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from dynamics import branch, jkr
-from dynamics.bodies import Material, Pair, Sphere
-from dynamics.scaling import jkr_length
+from dynamics.physics import branch, jkr
+from dynamics.physics.bodies import Material, Pair, Sphere
+from dynamics.physics.scaling import jkr_length
 
 from .conftest import SILICA
 
@@ -57,7 +58,7 @@ def test_printed_radii_and_approaches(silica_pair):
 
 def test_work_of_separation_by_quadrature_of_8_115(silica_pair):
     """Ws = -∫ Fn dα from α_s to 0, integrated in a (8.115) with scipy, independent of
-    dynamics.branch."""
+    dynamics.physics.branch."""
     p, c = silica_pair, jkr.jkr_constants(silica_pair)
     dalpha = lambda a: 2 * a / p.R_eff - np.sqrt(np.pi * p.gamma / (p.E_eff * a))
     for a_end, Ws in ((c.a_s, c.Ws), (c.a_c, c.Ws_pull_off)):
@@ -161,7 +162,7 @@ def test_vectorised_closed_forms_match_the_scipy_oracles(rule, gamma):
     """The maximum compression (Newton from the right) and the contact time (tanh–sinh on the
     smooth variable) of a whole sweep at once, against Brent's method and QUADPACK one by one,
     from just above v_s to 10⁶ v_s."""
-    from dynamics.scaling import impact_scales
+    from dynamics.physics.scaling import impact_scales
 
     from . import oracles
 

@@ -1,5 +1,5 @@
-"""Normal damping on the JKR branch (dynamics.damping): the energy budget closed per impact, the
-elastic results recovered for eta_n = 0, and the dissipated work against first-order theory."""
+"""Normal damping on the JKR branch (dynamics.physics.damping): the energy budget closed per impact,
+the elastic results recovered for eta_n = 0, and the dissipated work against first-order theory."""
 
 import numpy as np
 import pytest
@@ -8,11 +8,11 @@ from hypothesis import strategies as st
 from scipy import integrate
 
 import dynamics
-from dynamics import branch, jkr
-from dynamics.damping import MODELS, Damping, dimensionless_coefficient, eta_for_beta
-from dynamics.impact import simulate_impact, simulate_impacts
-from dynamics.scaling import impact_scales
-from dynamics.validation import InputError
+from dynamics.physics import branch, jkr
+from dynamics.physics.damping import MODELS, Damping, dimensionless_coefficient, eta_for_beta
+from dynamics.physics.scaling import impact_scales
+from dynamics.physics.validation import InputError
+from dynamics.simulation.impact import simulate_impact, simulate_impacts
 
 from .oracles import max_compression_s
 from .test_properties import pairs
@@ -35,7 +35,8 @@ RESULT_FIELDS = (
 
 
 def eta_for(pair, v, model: str, beta: float) -> float:
-    """eta_n of ``model`` whose dimensionless coefficient (dynamics.damping) is beta at speed v."""
+    """eta_n of ``model`` whose dimensionless coefficient (dynamics.physics.damping) is beta at
+    speed v."""
     return eta_for_beta(model, beta, pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, v)
 
 
@@ -143,10 +144,10 @@ def test_weak_damping_dissipates_the_first_order_work(silica_pair, model, rule):
 
 @pytest.mark.parametrize("model", ["velocity", "mass_velocity", "viscoelastic"])
 def test_the_dimensionless_coefficient_is_lammps_eta_n_in_si(silica_pair, model):
-    """beta·s^(2p) of dynamics.damping equals LAMMPS's damping coefficient in SI (eta_n, eta_n·m*,
-    eta_n·m*·a at the contact radius a = A·s²; Damping.coefficient) times T/m*: the program's
-    damping is the one LAMMPS defines, checked against a formula written apart from it."""
-    from dynamics.damping import rate
+    """beta·s^(2p) of dynamics.physics.damping equals LAMMPS's damping coefficient in SI (eta_n,
+    eta_n·m*, eta_n·m*·a at the contact radius a = A·s²; Damping.coefficient) times T/m*: the
+    program's damping is the one LAMMPS defines, checked against a formula written apart from it."""
+    from dynamics.physics.damping import rate
 
     p, eta = silica_pair, 3.7e13
     v = 2.0 * jkr.sticking_velocity(p)
@@ -175,7 +176,7 @@ def test_stuck_pair_budget(silica_pair):
 
 
 @pytest.mark.slow  # six programs compiled (three models, two rules)
-@pytest.mark.filterwarnings("ignore::dynamics.regime.DMTRegimeWarning")
+@pytest.mark.filterwarnings("ignore::dynamics.physics.regime.DMTRegimeWarning")
 @given(
     pairs(),
     st.lists(st.floats(-2.0, 3.0), min_size=3, max_size=3),
@@ -200,7 +201,7 @@ def test_energy_budget_residual_over_random_impacts(pair, log_ratios, beta, mode
 
 
 @pytest.mark.slow  # six more programs compiled (three models, two rules, a larger max_steps)
-@pytest.mark.filterwarnings("ignore::dynamics.regime.DMTRegimeWarning")
+@pytest.mark.filterwarnings("ignore::dynamics.physics.regime.DMTRegimeWarning")
 @given(
     pairs(),
     st.floats(-2.0, 3.0),
@@ -224,7 +225,7 @@ def test_energy_budget_over_random_impacts_damped_to_past_critical(
 
 
 def test_sticking_velocity_without_damping_is_the_closed_form(silica_pair):
-    from dynamics.sticking import sticking_velocity
+    from dynamics.simulation.sticking import damped_sticking_velocity as sticking_velocity
 
     for rule in jkr.SEPARATION_RULES:
         elastic = jkr.sticking_velocity(silica_pair, rule)
@@ -235,7 +236,7 @@ def test_sticking_velocity_without_damping_is_the_closed_form(silica_pair):
 
 
 def test_sticking_velocity_with_damping_separates_sticking_from_rebound(silica_pair):
-    from dynamics.sticking import sticking_velocity
+    from dynamics.simulation.sticking import damped_sticking_velocity as sticking_velocity
 
     v_s0 = jkr.sticking_velocity(silica_pair)
     found = []
@@ -249,8 +250,8 @@ def test_sticking_velocity_with_damping_separates_sticking_from_rebound(silica_p
 
 
 def test_scene_with_damping(tmp_path):
-    from dynamics.runner import run_scene
-    from dynamics.scene import SceneError, default_scene_text, parse_scene
+    from dynamics.app.runner import run_scene
+    from dynamics.app.scene import SceneError, default_scene_text, parse_scene
 
     keys = 'separation = "alpha_s"\ndamping = "viscoelastic"\neta_n = 1e13'
     text = default_scene_text().replace('separation = "alpha_s"', keys)
@@ -275,7 +276,7 @@ def test_an_overdamped_contact_settles_bound_at_equilibrium(silica_pair, model, 
     point nor separation: it ends bound where its energy above equilibrium is SETTLED of the
     binding energy, at the zero-load approach, with its energy budget closed (the motion's energy
     it still holds counted in W_branch)."""
-    from dynamics.integrator import SETTLED
+    from dynamics.numerics.integrator import SETTLED
 
     c = jkr.jkr_constants(silica_pair)
     k = 1.0  # in the JKR scale
@@ -301,7 +302,7 @@ def test_an_overdamped_contact_settles_bound_at_equilibrium(silica_pair, model, 
 def test_a_contact_too_overdamped_for_max_steps_is_an_error_that_names_overdamping(silica_pair):
     """Far past critical the explicit solver's steps are bounded by the damping rate, and the
     creep to equilibrium takes more than max_steps: the error names overdamping."""
-    from dynamics.impact import IntegrationError
+    from dynamics.simulation.impact import IntegrationError
 
     v = 3.0 * jkr.sticking_velocity(silica_pair)
     with pytest.raises(IntegrationError, match="overdamped"):
@@ -311,7 +312,7 @@ def test_a_contact_too_overdamped_for_max_steps_is_an_error_that_names_overdampi
 def test_the_public_sticking_velocity_takes_damping(silica_pair):
     """dynamics.sticking_velocity(pair, damping=...) is the damped root search; without damping,
     the closed form, and solver options alone are refused (they mean nothing there)."""
-    from dynamics.sticking import sticking_velocity
+    from dynamics.simulation.sticking import damped_sticking_velocity as sticking_velocity
 
     v = 2.0 * jkr.sticking_velocity(silica_pair)
     d = damped(silica_pair, v, "velocity", 0.05)

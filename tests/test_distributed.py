@@ -1,5 +1,5 @@
-"""Impacts on a Dask cluster (dynamics.distributed): a LocalCluster of two worker processes gives
-the same numbers and files as this process, and each worker builds its program once."""
+"""Impacts on a Dask cluster (dynamics.engine.distributed): a LocalCluster of two worker processes
+gives the same numbers and files as this process, and each worker builds its program once."""
 
 import json
 from dataclasses import fields
@@ -7,10 +7,12 @@ from dataclasses import fields
 import numpy as np
 import pytest
 
-from dynamics import cli, distributed, sweep
-from dynamics.impact import simulate_impacts
-from dynamics.results import BATCH_LEVEL, ImpactResult
-from dynamics.validation import InputError
+from dynamics import cli
+from dynamics.app import sweep
+from dynamics.engine import distributed
+from dynamics.physics.results import BATCH_LEVEL, ImpactResult
+from dynamics.physics.validation import InputError
+from dynamics.simulation.impact import simulate_impacts
 
 from .test_sweep import SWEEP, _files, scene
 
@@ -58,7 +60,9 @@ def test_simulate_impacts_on_two_workers_gives_the_same_numbers(silica_pair, cli
         simulate_impacts(silica_pair, v[:1000], client=client, **options)
     # per worker, at most one build of each program: this test's and the test before's
     builds = client.run(
-        lambda: (lambda s: s["compiled"] + s["loaded"])(__import__("dynamics.cache").cache.stats)
+        lambda: (lambda s: s["compiled"] + s["loaded"])(
+            __import__("dynamics.engine.cache").engine.cache.stats
+        )
     )
     assert len(builds) == 2 and max(builds.values()) <= 2, builds
 
@@ -177,7 +181,7 @@ def test_a_workers_error_reaches_the_caller_and_leaves_nothing_running(client):
 
 @pytest.mark.slow
 def test_workers_on_other_code_are_refused_before_any_work(client, monkeypatch):
-    from dynamics import chunks
+    from dynamics.app import chunks
 
     monkeypatch.setattr(chunks, "code_version", lambda: "another version")
     with pytest.raises(InputError, match="other code or library versions"):

@@ -1,4 +1,4 @@
-"""dynamics.floats: numpy's functions for one impact's floats, the same numbers as numpy's.
+"""dynamics.physics.floats: numpy's functions for one impact's floats, the same numbers as numpy's.
 
 A single impact is checked and set beside the closed form by the code that does it for a batch,
 with ``xp=floats`` instead of ``xp=numpy``; these tests hold the two namespaces to the same bits."""
@@ -10,8 +10,8 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from dynamics import floats, jkr
-from dynamics.impact import closed_form_beside, simulate_impact, simulate_impacts
+from dynamics.physics import floats, jkr
+from dynamics.simulation.impact import closed_form_beside, simulate_impact, simulate_impacts
 
 any_float = st.floats(allow_nan=True, allow_infinity=True)
 speeds = st.floats(0.0, 1e300)
@@ -61,7 +61,14 @@ def test_the_closed_form_beside_one_impact_is_the_batchs_bit_for_bit(
 def test_a_single_result_has_python_numbers_and_the_batchs_closed_form(silica_pair):
     v = jkr.sticking_velocity(silica_pair) * 1.7
     single, batch = simulate_impact(silica_pair, v), simulate_impacts(silica_pair, [v])
-    kinds = {"stuck": bool, "steps": int, "regime": str, "separation": str, "damping": str}
+    kinds = {
+        "stuck": bool,
+        "steps": int,
+        "regime": str,
+        "separation": str,
+        "damping": str,
+        "status": str,
+    }
     for f in fields(single):
         if f.name not in ("trajectory", "timing"):
             assert type(getattr(single, f.name)) is kinds.get(f.name, float), f.name

@@ -20,9 +20,9 @@ from fmpy.fmi2 import (
 )
 from fmpy.validation import validate_fmu
 
-from dynamics import jkr
-from dynamics.bodies import Material, Pair, Sphere, Wall
-from dynamics.impact import simulate_impact
+from dynamics.physics import jkr
+from dynamics.physics.bodies import Material, Pair, Sphere, Wall
+from dynamics.simulation.impact import simulate_impact
 from fmu import build_fmu
 from fmu.variables import DEFAULT_EXPERIMENT, VARIABLES
 
@@ -533,7 +533,7 @@ DAMPED = {"velocity": 1, "mass_velocity": 2, "viscoelastic": 3}
 def test_damped_fmu_matches_the_python_integration(fmu_path, model, rule):
     """The FMU's damping (parameters damping, eta_n; output W_damping) against the Python integrator
     with the same LAMMPS model, to the tolerance of the elastic comparison."""
-    from dynamics.damping import Damping, eta_for_beta
+    from dynamics.physics.damping import Damping, eta_for_beta
 
     pair = pair_of({})
     v = DEFAULTS["v0"]

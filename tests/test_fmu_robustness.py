@@ -11,7 +11,7 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
 
-from dynamics import jkr
+from dynamics.physics import jkr
 from fmu.variables import VARIABLES
 from tests import fmu_support
 from tests.fmu_support import Messages, needs_cc, read_every_variable, slave2, slave3, unzip
@@ -21,7 +21,7 @@ pytestmark = needs_cc
 fmu2, fmu3 = fmu_support.fmu2, fmu_support.fmu3  # module-scoped fixtures
 
 DEFAULTS = {v.name: v.start for v in VARIABLES if v.causality == "parameter"}
-LOW, HIGH = 1e-14, 1e-3  # the rtol range (dynamics.settings.TOLERANCE)
+LOW, HIGH = 1e-14, 1e-3  # the rtol range (dynamics.numerics.settings.TOLERANCE)
 
 
 @pytest.fixture
@@ -166,7 +166,7 @@ def test_crafted_states_that_break_the_integrations_invariants_are_refused(unzip
     log = Log()
     fmu = slave2(unzipped2, log)
     fmu.setupExperiment(startTime=0.0)
-    fmu.setInteger([31], [3])  # viscoelastic damping (dynamics.damping)
+    fmu.setInteger([31], [3])  # viscoelastic damping (dynamics.physics.damping)
     fmu.setReal([13], [1e14])  # eta_n
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()

@@ -12,7 +12,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import dynamics
-from dynamics import InputError, Material, Pair, Sphere, Wall, jkr
+from dynamics import InputError, Material, Pair, Sphere, Wall
+from dynamics.physics import jkr
 
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True)
 WRONG = st.one_of(
@@ -42,7 +43,7 @@ def finite(x) -> bool:
 def refused_or_finite(call, *, allow_inf: tuple[str, ...] = ()):
     """The call's result (or None if it raised InputError); anything else fails the test."""
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", dynamics.regime.DMTRegimeWarning)
+        warnings.simplefilter("ignore", dynamics.physics.regime.DMTRegimeWarning)
         try:
             return call()
         except InputError:
@@ -60,7 +61,7 @@ def test_bodies_and_pairs_are_built_or_refused(E, nu, rho, radius, gamma, s0, wa
         assert all(math.isfinite(x) and x > 0 for x in (pair.R_eff, pair.E_eff, pair.m_eff))
         c = jkr.jkr_constants(pair)
         assert finite(list(c.as_dict().values()))
-        assert finite(dynamics.regime.transition_parameter(pair))
+        assert finite(dynamics.physics.regime.transition_parameter(pair))
 
 
 @given(radius=POSITIVE, E=POSITIVE, rho=POSITIVE, gamma=st.one_of(st.just(0.0), POSITIVE))

@@ -1,6 +1,6 @@
 """What needs no JAX imports none: the CLI's help, version, template and validation errors, a
 closed-form (``outcomes``) scene and the closed form from Python; and a simulation leaves the
-host process as it was: its JAX options, environment and working folder (dynamics.runtime).
+host process as it was: its JAX options, environment and working folder (dynamics.engine.runtime).
 Each case is a fresh process, which reports the heavy modules it ended up with."""
 
 import json
@@ -11,7 +11,7 @@ import textwrap
 
 import pytest
 
-from dynamics.scene import default_scene_text
+from dynamics.app.scene import default_scene_text
 
 HEAVY = ("jax", "jaxlib", "diffrax", "equinox", "optimistix", "matplotlib")
 
@@ -154,8 +154,8 @@ def environment_change(code: str, tmp_path) -> tuple[dict, str]:
 
 def test_a_first_simulation_changes_the_environment_only_as_importing_jax_does(tmp_path):
     """With JAX not imported yet, the first program is made while JAX is imported, on a client
-    made before JAX (dynamics.executor): the environment then changes exactly as by ``import jax``
-    alone, and nothing reaches stderr (no XLA log lines)."""
+    made before JAX (dynamics.engine.executor): the environment then changes exactly as by ``import
+    jax`` alone, and nothing reaches stderr (no XLA log lines)."""
     by_jax, _ = environment_change("import jax", tmp_path)
     by_us, stderr = environment_change(
         """

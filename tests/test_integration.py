@@ -8,11 +8,13 @@ import itertools
 import numpy as np
 import pytest
 
-from dynamics import executor, jkr, program, runtime
-from dynamics.bodies import Material, Pair, Sphere, Wall
-from dynamics.impact import IntegrationError, simulate_impact, simulate_impacts
-from dynamics.regime import DMTRegimeWarning
-from dynamics.validation import InputError
+from dynamics.engine import executor, runtime
+from dynamics.numerics import program
+from dynamics.physics import jkr
+from dynamics.physics.bodies import Material, Pair, Sphere, Wall
+from dynamics.physics.regime import DMTRegimeWarning
+from dynamics.physics.validation import InputError
+from dynamics.simulation.impact import IntegrationError, simulate_impact, simulate_impacts
 
 from .conftest import STEEL
 
@@ -178,7 +180,7 @@ def test_no_nan_anywhere_in_a_result(silica_pair):
         silica_pair, jkr.sticking_velocity(silica_pair) * np.array([1e-3, 0.5, 1.0 + 1e-12, 2, 1e5])
     )
     for name, value in r.as_dict().items():
-        if name not in ("separation", "regime", "damping"):
+        if name not in ("separation", "regime", "damping", "status"):
             assert not np.any(np.isnan(np.asarray(value, dtype=float))), name
 
 
@@ -234,8 +236,8 @@ def test_pull_off_separation_and_turn_inside_one_step_is_a_separation():
     turning point, not forwards from a state moving the wrong way."""
     import jax.numpy as jnp
 
-    from dynamics import branch
-    from dynamics.integrator import Settings, contact_batch
+    from dynamics.numerics.integrator import Settings, contact_batch
+    from dynamics.physics import branch
 
     k = 1.0
     s_c, s_a = branch.point("pull_off", k), branch.point("contact", k)
@@ -263,8 +265,8 @@ def test_state_layout_and_the_alpha_s_shortcut_change_no_number(silica_pair):
     tolerance can tip a step decision; so each width has one layout, see integrator._state.)"""
     import jax.numpy as jnp
 
-    from dynamics import branch
-    from dynamics.scaling import impact_scales
+    from dynamics.physics import branch
+    from dynamics.physics.scaling import impact_scales
 
     p = silica_pair
     v = jkr.sticking_velocity(p) * np.array([0.5, 1.0 - 1e-6, 1.0 + 1e-6, 1.01, 3.0, 1e3])
@@ -283,7 +285,7 @@ def check_layouts(args):
 
     import jax
 
-    from dynamics.integrator import Settings, contact, contact_batch
+    from dynamics.numerics.integrator import Settings, contact, contact_batch
 
     base = Settings(solver="Dopri8", rtol=1e-6, atol=1e-6)
 
@@ -333,7 +335,7 @@ def test_a_result_that_lost_the_energy_balance_is_an_error_not_a_result(silica_p
     (some came out as rebounds with energy errors up to 1e42 impact energies): a result whose energy
     error passes ENERGY_ERROR_LIMIT of max(KE, Ws) is an IntegrationError naming the impact, while
     the same sweep at rtol 1e-6 stays far inside the limit and sticks throughout."""
-    from dynamics.impact import ENERGY_ERROR_LIMIT
+    from dynamics.simulation.impact import ENERGY_ERROR_LIMIT
 
     v = jkr.sticking_velocity(silica_pair) * np.geomspace(0.2, 0.9, 12)
     with pytest.raises(IntegrationError, match="energy balance"):

@@ -12,10 +12,10 @@ import pytest
 
 pytest.importorskip("lammps")
 
-from dynamics import branch, jkr
-from dynamics import lammps_reference as lmp
-from dynamics.benchmark import default_pair
-from dynamics.bodies import Pair, Sphere
+from dynamics.bench.benchmark import default_pair
+from dynamics.peers import lammps_reference as lmp
+from dynamics.physics import branch, jkr
+from dynamics.physics.bodies import Pair, Sphere
 
 from .conftest import SILICA, STEEL
 
@@ -87,8 +87,8 @@ def test_damped_lammps_converges_to_the_integrated_impact_at_first_order(model):
     contact radius for viscoelastic). The step is the damped contact time over N, so that the
     break falls at the same point of a step for every N (measured: Δe_n·N = −1.1054, −1.1045,
     −1.1040 at N = 500, 1000, 2000, ratios 2.0017, 2.0009, each model at beta = 0.1)."""
-    from dynamics.damping import Damping, eta_for_beta
-    from dynamics.impact import simulate_impact
+    from dynamics.physics.damping import Damping, eta_for_beta
+    from dynamics.simulation.impact import simulate_impact
 
     pair = default_pair()
     v = 3.0 * jkr.sticking_velocity(pair, "pull_off")

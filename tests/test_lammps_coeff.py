@@ -1,10 +1,10 @@
-"""Reading LAMMPS's granular jkr pair_coeff lines (dynamics.lammps_coeff); no LAMMPS needed."""
+"""Reading LAMMPS's granular jkr pair_coeff lines (dynamics.peers.lammps_coeff), no LAMMPS."""
 
 import pytest
 
-from dynamics.damping import Damping
-from dynamics.lammps_coeff import parse
-from dynamics.validation import InputError
+from dynamics.peers.lammps_coeff import parse
+from dynamics.physics.damping import Damping
+from dynamics.physics.validation import InputError
 
 
 def test_a_full_line_is_read():

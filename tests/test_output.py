@@ -1,5 +1,5 @@
-"""The output folder of a scene run is replaced as a whole (dynamics.output): a run killed at any
-phase leaves the complete earlier run, a new run never leaves files of an earlier one beside its
+"""The output folder of a scene run is replaced as a whole (dynamics.app.output): a run killed at
+any phase leaves the complete earlier run, a new run never leaves files of an earlier one beside its
 own, and an unusable location is refused before any work."""
 
 import json
@@ -11,10 +11,10 @@ import textwrap
 
 import pytest
 
-from dynamics.output import OutputFolder
-from dynamics.runner import run_scene
-from dynamics.scene import default_scene_text, parse_scene
-from dynamics.validation import InputError
+from dynamics.app.output import OutputFolder
+from dynamics.app.runner import run_scene
+from dynamics.app.scene import default_scene_text, parse_scene
+from dynamics.physics.validation import InputError
 
 OUTCOMES = default_scene_text().replace(
     'requests = ["outcomes", "verification", "figures"]', 'requests = ["outcomes"]'
@@ -108,9 +108,9 @@ def test_a_symlinked_output_folder_is_replaced_where_it_points(tmp_path):
 
 KILLER = textwrap.dedent("""
     import os, signal, sys
-    import dynamics.runner as runner
-    from dynamics import output
-    from dynamics.scene import parse_scene
+    import dynamics.app.runner as runner
+    from dynamics.app import output
+    from dynamics.app.scene import parse_scene
     phase = sys.argv[2]
 
     def die():

@@ -1,6 +1,6 @@
-"""The painter processes that draw a scene run's figures (dynamics.painter): the figures shared out
-between them and the painter's forked copies, each written once, and every figure written whatever
-happens to a painter or a copy."""
+"""The painter processes that draw a scene run's figures (dynamics.app.painter): the figures shared
+out between them and the painter's forked copies, each written once, and every figure written
+whatever happens to a painter or a copy."""
 
 import os
 import pickle
@@ -11,9 +11,9 @@ import time
 
 import pytest
 
-from dynamics import figures, painter
-from dynamics.runner import run_scene
-from dynamics.scene import default_scene_text, parse_scene
+from dynamics.app import figures, painter
+from dynamics.app.runner import run_scene
+from dynamics.app.scene import default_scene_text, parse_scene
 
 #: The default scene cut to four speeds: a short run that writes the four figures.
 SCENE = default_scene_text().replace(
@@ -65,10 +65,10 @@ def job(tmp_path_factory):
 
 
 #: A fresh process (as a painter is: no JAX, one BLAS thread) that draws the scene figures with
-#: dynamics.painter.draw on 4 "cores", counts its forks, and can make one copy fail or die.
+#: dynamics.app.painter.draw on 4 "cores", counts its forks, and can make one copy fail or die.
 _DRAW = """
 import os, pickle, sys, time
-from dynamics import figures, painter
+from dynamics.app import figures, painter
 arguments, folder, how = pickle.loads(open(sys.argv[1], "rb").read())
 forks, fork = [], os.fork
 def counted():
@@ -165,7 +165,8 @@ def test_the_painter_forks_only_when_it_has_one_thread():
     has no other: started with one BLAS thread it has none; with numpy's default BLAS threads
     (on a machine of several cores) it draws alone."""
     code = (  # as a painter is when its job comes: matplotlib imported and warmed up
-        "import io, os; from dynamics import painter; from dynamics.figures import warm_up; "
+        "import io, os; from dynamics.app import painter; "
+        "from dynamics.app.figures import warm_up; "
         "warm_up(io.BytesIO()); "
         "print(painter._cores(), len(os.listdir('/proc/self/task')), "
         "min(len(os.sched_getaffinity(0)), painter._cgroup_quota() or 1000))"

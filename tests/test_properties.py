@@ -5,12 +5,12 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from dynamics import jkr
-from dynamics.bodies import Material, Pair, Sphere, Wall
-from dynamics.impact import simulate_impacts
+from dynamics.physics import jkr
+from dynamics.physics.bodies import Material, Pair, Sphere, Wall
+from dynamics.simulation.impact import simulate_impacts
 
 # drawn pairs may lie in the DMT regime; the invariants hold there too, so the warning is noise here
-pytestmark = pytest.mark.filterwarnings("ignore::dynamics.regime.DMTRegimeWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::dynamics.physics.regime.DMTRegimeWarning")
 
 log_uniform = lambda lo, hi: st.floats(np.log10(lo), np.log10(hi)).map(lambda x: 10.0**x)
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import dynamics
-from dynamics.results import UNITS, ImpactResult, Trajectory
+from dynamics.physics.results import UNITS, ImpactResult, Trajectory
 
 
 @pytest.fixture(scope="module")

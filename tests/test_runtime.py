@@ -1,21 +1,20 @@
-"""dynamics.runtime: the programs compile with every solver loop as one function, on a client of
-their own that runs calls inline, and a serialized program is the same program."""
+"""dynamics.engine.runtime: the programs compile with every solver loop as one function, on a client
+of their own that runs calls inline, and a serialized program is the same program."""
 
 import re
 
 import numpy as np
 import pytest
 
-from dynamics import program, runtime
-from dynamics.executor import CANARY
-from dynamics.settings import Settings
+from dynamics.engine import executor, runtime
+from dynamics.engine.executor import CANARY
+from dynamics.numerics import program
+from dynamics.numerics.settings import Settings
 
 
 @pytest.fixture(scope="module")
 def dopri8():
-    return runtime.compile_program(
-        program.jitted(), [(1, len(program.INPUTS))], settings=Settings()
-    )
+    return runtime.compile_module(executor.trace(1, Settings()), executor.shapes(1))
 
 
 def test_every_solver_loop_is_compiled_as_one_function(dopri8):
@@ -36,12 +35,10 @@ _PLUMBING = {"parameter", "constant", "copy", "tuple", "get-tuple-element", "bit
     ids=["plain", "dense-damped"],
 )
 def test_a_single_impact_program_is_one_kernel(settings):
-    """runtime.one_kernel: the entry computation is one call, compiled as one function, and the
+    """program.one_kernel: the entry computation is one call, compiled as one function, and the
     few operations that make its starting state, so that XLA:CPU has nothing to run concurrently
     (its thread pool cost more than the work); with or without dense output and damping."""
-    compiled = runtime.compile_program(
-        program.jitted(), [(1, len(program.INPUTS))], settings=settings
-    )
+    compiled = runtime.compile_module(executor.trace(1, settings), executor.shapes(1))
     entry = compiled.hlo_text().split("\nENTRY ")[1].split("\n}")[0]
     operations = [line.split(" = ", 1)[1] for line in entry.splitlines()[1:] if " = " in line]
     kinds = [re.search(r"\s([a-z][\w-]*)\(", op).group(1) for op in operations]

@@ -6,8 +6,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dynamics import cli, jkr
-from dynamics.scene import SceneError, default_scene, default_scene_text, load_scene, parse_scene
+from dynamics import cli
+from dynamics.app.scene import (
+    SceneError,
+    default_scene,
+    default_scene_text,
+    load_scene,
+    parse_scene,
+)
+from dynamics.physics import jkr
 
 WALL_SCENE = """
 name = "steel ball on a glass wall"
@@ -101,13 +108,13 @@ def test_cli_scene_run_with_json(tmp_path, capsys):
 
 
 def test_outcomes_only_scene_integrates_nothing(tmp_path, monkeypatch):
-    import dynamics.impact
-    import dynamics.runner as runner
+    import dynamics.app.runner as runner
+    import dynamics.simulation.impact
 
     def forbidden(*args, **kwargs):
         raise AssertionError("an outcomes-only scene must not integrate")
 
-    monkeypatch.setattr(dynamics.impact, "simulate_impacts", forbidden)
+    monkeypatch.setattr(dynamics.simulation.impact, "simulate_impacts", forbidden)
     text = default_scene_text().replace(
         'requests = ["outcomes", "verification", "figures"]', 'requests = ["outcomes"]'
     )

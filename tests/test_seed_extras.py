@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 from scipy import integrate, optimize
 
-from dynamics import cli, hamaker, jkr, materials, oblique, regime
-from dynamics.bodies import Material, Pair, Sphere, Wall
-from dynamics.impact import simulate_impact
-from dynamics.scene import default_scene_text, parse_scene
-from dynamics.validation import InputError
+from dynamics import cli
+from dynamics.app.scene import default_scene_text, parse_scene
+from dynamics.physics import hamaker, jkr, materials, oblique, regime
+from dynamics.physics.bodies import Material, Pair, Sphere, Wall
+from dynamics.physics.validation import InputError
+from dynamics.simulation.impact import simulate_impact
 
 from .conftest import SILICA, STEEL
 

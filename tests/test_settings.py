@@ -1,12 +1,12 @@
-"""One definition of the solver settings' defaults and ranges (dynamics.settings), used by the API,
-the scene files and the FMU alike."""
+"""One definition of the solver settings' defaults and ranges (dynamics.numerics.settings), used by
+the API, the scene files and the FMU alike."""
 
 import pytest
 
-from dynamics import settings
-from dynamics.impact import simulate_impact
-from dynamics.scene import SceneError, default_scene_text, parse_scene
-from dynamics.validation import InputError
+from dynamics.app.scene import SceneError, default_scene_text, parse_scene
+from dynamics.numerics import settings
+from dynamics.physics.validation import InputError
+from dynamics.simulation.impact import simulate_impact
 from fmu.variables import VARIABLES, c_header
 
 LOW, HIGH = settings.TOLERANCE["low"], settings.TOLERANCE["high"]

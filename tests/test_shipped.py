@@ -1,5 +1,5 @@
-"""The traces shipped with the package (dynamics.shipped) are the traces of today's source, and
-one that is not this process's own trace is never used."""
+"""The traces shipped with the package (dynamics.engine.shipped) are the traces of today's source,
+and one that is not this process's own trace is never used."""
 
 import json
 import os
@@ -10,42 +10,54 @@ import textwrap
 
 import pytest
 
-from dynamics import cache, executor, runtime, shipped
-from dynamics import program as impact_program
-from dynamics.settings import Settings
+from dynamics.engine import cache, executor, provenance, runtime, shipped
+from dynamics.numerics.settings import Settings
 
 
 def entry(width, settings):
-    """The trace key of a program in this process."""
-    return cache.trace_key("impact", executor.describe(width, settings, executor.jax_settings()))
+    """The shipped-trace key of a program in this process."""
+    return shipped.key(executor.describe(width, settings, executor.jax_settings()))
 
 
-def same_environment() -> bool:
-    """Whether this process traces as the shipped traces were traced: the same library versions,
-    JAX's default settings and the package's own CPU client (on a GPU the programs differ)."""
+def found(width, settings) -> str | None:
+    """The shipped text this process would compile the program from, or None."""
+    listed = shipped.find(executor.describe(width, settings, executor.jax_settings()))
+    return None if listed is None else shipped.text(listed)
+
+
+def usable_here() -> bool:
+    """Whether the shipped traces can serve this process: the jaxlib they were made with, JAX's
+    default settings and the package's own CPU client (on a GPU the programs differ)."""
     index = json.loads(shipped.INDEX.read_text())
     return (
-        index["libraries"] == cache.traced_from("impact", {})["libraries"]
+        index["libraries"]["jaxlib"] == provenance.library_versions()["jaxlib"]
         and executor.jax_settings() == {}
         and runtime.target().settings["client"] == "own-cpu"
     )
 
 
+def same_environment() -> bool:
+    """Whether this process traces as the shipped traces were traced: every library's version
+    the same as theirs, and usable here."""
+    index = json.loads(shipped.INDEX.read_text())
+    return usable_here() and index["libraries"] == provenance.library_versions()
+
+
 def test_each_shipped_trace_is_the_trace_of_todays_source():
     """Where the libraries are those the traces were made with, every shipped program is found
-    and its text is exactly what tracing it now gives; elsewhere none is used."""
-    if not same_environment():
+    and its text is exactly what tracing it now gives; with another jaxlib none is used."""
+    if not usable_here():
         for width, settings in shipped.PROGRAMS:
-            assert shipped.module(entry(width, settings)) is None
+            assert found(width, settings) is None
         return
     for width, settings in shipped.PROGRAMS:
-        text = shipped.module(entry(width, settings))
+        text = found(width, settings)
         assert text is not None, (
             f"no current shipped trace of width {width}, {settings}: a traced module changed; "
             "write them anew with `python -m dynamics.shipped`"
         )
-        traced = runtime.lower(impact_program.jitted(), executor.shapes(width), settings=settings)
-        assert text == traced
+        if same_environment():  # (other diffrax or JAX releases trace other text)
+            assert text == executor.trace(width, settings)
 
 
 def test_the_index_lists_every_shipped_file_and_nothing_else():
@@ -58,9 +70,9 @@ def test_the_index_lists_every_shipped_file_and_nothing_else():
 def test_a_trace_of_other_sources_is_not_used(monkeypatch):
     """An edit of a traced module changes the key: the shipped trace is then not found, and the
     program is traced."""
-    monkeypatch.setattr(cache, "_source_hash", lambda: "an edited source")
+    monkeypatch.setattr(provenance, "source_hash", lambda *layers: "an edited source")
     for width, settings in shipped.PROGRAMS:
-        assert shipped.module(entry(width, settings)) is None
+        assert found(width, settings) is None
     executor.clear_memory()
     cache.set_directory(None)
     traced = cache.stats["traced"]
@@ -83,11 +95,10 @@ def test_a_damaged_shipped_trace_is_not_used(tmp_path, monkeypatch, damage):
     shipped._read_index.cache_clear()
     try:
         key = entry(1, Settings())
-        found = shipped.module(key)
-        if not same_environment():
-            assert found is None
+        if not usable_here():
+            assert found(1, Settings()) is None
             return
-        assert found is not None
+        assert found(1, Settings()) is not None
         name = json.loads((folder / "index.json").read_text())["programs"][key]["file"]
         target = folder / name
         if damage == "truncated":
@@ -104,7 +115,7 @@ def test_a_damaged_shipped_trace_is_not_used(tmp_path, monkeypatch, damage):
         else:
             (folder / "index.json").write_text('{"programs": ')
         shipped._read_index.cache_clear()
-        assert shipped.module(key) is None
+        assert found(1, Settings()) is None
     finally:
         shipped._read_index.cache_clear()
 
@@ -118,7 +129,7 @@ def test_a_trace_under_other_jax_settings_is_not_used():
     with jax.numpy_rank_promotion("raise"):
         assert executor.jax_settings()["jax_numpy_rank_promotion"] == "'raise'"
         assert entry(1, Settings()) != key
-        assert shipped.module(entry(1, Settings())) is None
+        assert found(1, Settings()) is None
 
 
 def python(code: str, unset: tuple[str, ...] = (), **env) -> subprocess.CompletedProcess:
@@ -139,7 +150,7 @@ def test_jax_settings_are_the_defaults_before_and_after_importing_jax():
     done = python(
         """
         import json, os
-        from dynamics import executor
+        from dynamics.engine import executor
         before = executor.jax_settings()
         os.environ["JAX_SCAN3"] = "1"
         variable = executor.jax_settings()
@@ -176,7 +187,7 @@ def test_a_jax_variable_that_changes_the_trace_means_tracing():
 
 _CHOICES = """
 import os, sys
-from dynamics import runtime
+from dynamics.engine import runtime
 os.environ["JAX_PLATFORMS"] = "cuda,cpu"
 other = runtime.known_cpu_only()
 os.environ["JAX_PLATFORMS"] = "cpu"
@@ -257,7 +268,7 @@ def test_a_default_program_is_compiled_without_tracing_and_runs_as_traced(silica
     try:
         before = cache.stats["traced"]
         with pytest.MonkeyPatch.context() as m:  # these traced here, not taken from the package
-            m.setattr(shipped, "module", lambda key: None)
+            m.setattr(shipped, "find", lambda described: None)
             one = simulate_impact(silica_pair, 0.1)
             many = simulate_impacts(silica_pair, speeds)
             dense = simulate_impact(silica_pair, 0.1, trajectory=True)
@@ -278,7 +289,8 @@ def test_a_failure_while_jax_is_imported_reaches_the_caller():
         """
         import dynamics
         import threading
-        from dynamics import Material, Pair, Sphere, executor
+        from dynamics import Material, Pair, Sphere
+        from dynamics.engine import executor
         def fail(*args):
             assert threading.current_thread().name == "jkr-impact program"  # beside the import
             raise ZeroDivisionError("made to fail")

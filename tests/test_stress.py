@@ -9,10 +9,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from dynamics import jkr
-from dynamics.bodies import Material, Pair, Sphere, Wall
-from dynamics.impact import simulate_impacts
-from dynamics.regime import DMTRegimeWarning
+from dynamics.physics import jkr
+from dynamics.physics.bodies import Material, Pair, Sphere, Wall
+from dynamics.physics.regime import DMTRegimeWarning
+from dynamics.simulation.impact import simulate_impacts
 
 log_uniform = lambda lo, hi: st.floats(np.log10(lo), np.log10(hi)).map(lambda x: 10.0**x)
 
@@ -40,7 +40,7 @@ def check(pairs, ratios, rule):
     numbers = {
         k: np.asarray(x, dtype=float)
         for k, x in res.as_dict().items()
-        if k not in ("separation", "regime", "damping")
+        if k not in ("separation", "regime", "damping", "status")
     }
     for name, x in numbers.items():
         assert not np.any(np.isnan(x)), name
@@ -104,7 +104,7 @@ def test_hertz_gives_full_restitution_and_the_hertz_contact_time(R, E, v):
 
 @pytest.mark.slow
 def test_a_stuck_pair_keeps_its_energy_over_ten_thousand_periods():
-    from dynamics.impact import bound_oscillation
+    from dynamics.simulation.impact import bound_oscillation
 
     pair = make_pair(5e-6, 7.2e10, 0.03, 2200.0, "equal")
     b = bound_oscillation(pair, 0.5 * jkr.sticking_velocity(pair), periods=10_000)

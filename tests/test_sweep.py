@@ -1,4 +1,4 @@
-"""Streamed sweeps (dynamics.sweep): chunked columnar output with units, the summary, resuming
+"""Streamed sweeps (dynamics.app.sweep): chunked columnar output with units, the summary, resuming
 after an interruption or a SIGKILL with the same bytes, and flat memory."""
 
 import json
@@ -14,11 +14,12 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from dynamics import columns, jkr, sweep
-from dynamics.results import BATCH_LEVEL, ImpactResult
-from dynamics.runner import solve_options
-from dynamics.scene import SceneError, parse_scene
-from dynamics.speeds import Speeds
+from dynamics.app import columns, sweep
+from dynamics.app.runner import solve_options
+from dynamics.app.scene import SceneError, parse_scene
+from dynamics.app.speeds import Speeds
+from dynamics.physics import jkr
+from dynamics.physics.results import BATCH_LEVEL, ImpactResult
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -74,7 +75,7 @@ def test_every_result_field_has_a_unit():
         for f in fields(ImpactResult)
         if f.name not in BATCH_LEVEL and f.name not in columns.UNITS
     ]
-    assert not missing, f"add the units of {missing} to dynamics.columns.UNITS"
+    assert not missing, f"add the units of {missing} to dynamics.app.columns.UNITS"
 
 
 def test_streamed_outcomes_are_the_closed_form_of_every_speed_with_units(tmp_path):
@@ -107,7 +108,7 @@ def test_streamed_outcomes_are_the_closed_form_of_every_speed_with_units(tmp_pat
 
 
 def test_streamed_integration_matches_the_batch_and_stores_uniform_trajectories(tmp_path):
-    from dynamics.impact import simulate_impacts
+    from dynamics.simulation.impact import simulate_impacts
 
     s = scene(num=1200, chunk=512, requests='["verification", "trajectories"]')
     run = sweep.run_sweep(s, tmp_path / "out", progress=False)
@@ -320,8 +321,8 @@ def test_memory_is_flat_in_the_number_of_impacts(tmp_path):
             SWEEP.format(num=num, chunk=65536, requests='["outcomes"]')
         )
         code = (
-            "import resource; from dynamics.runner import run_scene; "
-            "from dynamics.scene import load_scene; "
+            "import resource; from dynamics.app.runner import run_scene; "
+            "from dynamics.app.scene import load_scene; "
             f"run_scene(load_scene('{num}.toml'), 'out{num}', progress=False); "
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
         )
@@ -342,7 +343,7 @@ def test_memory_is_flat_in_the_number_of_impacts(tmp_path):
 
 def test_a_nan_deviation_shows_in_the_summary_whatever_the_chunk_order():
     """The running maximum keeps a NaN (Python's max would drop it behind a good value)."""
-    from dynamics.sweep_summary import Summary
+    from dynamics.app.sweep_summary import Summary
 
     def chunk(de_n):
         n = len(de_n)

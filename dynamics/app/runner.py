@@ -1,0 +1,381 @@
+"""Run a scene: compute what it requests, and only that, then write the outputs atomically.
+
+What each request costs (docs/scenes.md):
+
+* ``outcomes``: closed form only (8.122 and the energy balance), no time integration;
+* ``verification``: one compiled batch integration of every impact, no trajectory storage, and
+  the contact time by quadrature, for the whole sweep at once;
+* ``trajectories``: the batch integrated with dense output, saved to ``trajectories.npz``;
+* ``figures``: the batch integration (for the e_n points) and dense output for at most three
+  representative impacts: in the batch itself for a sweep of at most DENSE_FIGURE_SWEEP impacts
+  (one program instead of two), else in a batch of their own.
+
+JAX is imported only for a request that integrates: an ``outcomes`` scene needs numpy alone.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypedDict
+
+import numpy as np
+
+from ..physics import jkr, regime
+from ..physics.damping import Damping
+from ..physics.results import TRAJECTORY_FIELDS, ImpactOutcomes, ImpactResult
+from . import figures, painter, report
+from .columns import UNITS
+from .output import OutputFolder
+from .painter import Painter
+from .scene import Scene
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+    from .sweep import SweepRun
+
+
+class SolveOptions(TypedDict):
+    """The scene's solver keywords of simulate_impacts, the same for every call of a run."""
+
+    gap: float
+    separation: str
+    rtol: float
+    atol: float
+    solver: str
+    max_steps: int
+    damping: Damping
+
+
+def solve_options(scene: Scene) -> SolveOptions:
+    """The keyword arguments of :func:`dynamics.simulation.impact.simulate_impacts` a scene sets."""
+    return SolveOptions(
+        gap=scene.gap,
+        separation=scene.separation,
+        rtol=scene.rtol,
+        atol=scene.atol,
+        solver=scene.solver,
+        max_steps=scene.max_steps,
+        damping=scene.damping,
+    )
+
+
+#: Sweeps of at most this many impacts take the figures' dense output from the batch (see
+#: run_scene): those that run one impact a call anyway (dynamics.engine.executor.ONE_BY_ONE).
+DENSE_FIGURE_SWEEP = 32
+
+
+@dataclass
+class SceneRun:
+    scene: Scene
+    constants: jkr.JKRConstants
+    outcomes: ImpactOutcomes
+    result: ImpactResult | None = None
+    representatives: list[ImpactResult] = field(default_factory=list)
+    contact_time_quadrature: np.ndarray | None = None
+    files: list[str] = field(default_factory=list)
+    _table: tuple[ImpactResult, np.ndarray, str] | None = field(
+        default=None, repr=False, compare=False
+    )
+
+    @property
+    def v_stick(self) -> float:
+        return self.constants.sticking_velocity(self.scene.separation)
+
+    def text(self) -> str:
+        s = self.scene
+        parts = report.scene_header(s, self.constants)
+        if self.result is not None and s.wants("verification"):
+            quadrature = self.contact_time_quadrature
+            if quadrature is None:
+                raise RuntimeError(
+                    "a verification run has no contact times by quadrature to compare with"
+                )
+            if s.damping.model != "none":
+                parts += [
+                    "",
+                    f"Normal damping in contact: {s.damping} (LAMMPS's model); the "
+                    "closed form beside the integration is the elastic one, so de_n is the "
+                    "effect of damping",
+                ]
+            parts += [
+                "",
+                "Verification: time integration against the closed form (Thornton & Ning 1998: "
+                "v_s from the work of separation, e_n = [1 - (v_s/v)^2]^1/2) and the contact time "
+                "by quadrature",
+                self._verification_table(self.result, quadrature),
+                report.summary_line(self.result),
+            ]
+        elif s.wants("outcomes"):
+            parts += [
+                "",
+                "Outcomes (closed form)",
+                report.outcomes_table(self.outcomes, self.v_stick),
+            ]
+        if self.files:
+            parts += ["", "Wrote: " + ", ".join(self.files)]
+        return "\n".join(parts)
+
+    def _verification_table(self, result: ImpactResult, quadrature: np.ndarray) -> str:
+        """The verification table, made once (the file and the printout show the same one)."""
+        made = self._table
+        if made is None or made[0] is not result or made[1] is not quadrature:
+            made = result, quadrature, report.verification_table(result, self.v_stick, quadrature)
+            self._table = made
+        return made[2]
+
+    def as_json(self) -> dict:
+        out = scene_json(self.scene, self.constants)
+        out["outcomes"] = {k: np.asarray(v).tolist() for k, v in self.outcomes.items()}
+        if self.result is not None:
+            out["simulation"] = self.result.as_dict() | {"timing": self.result.timing}
+            if self.contact_time_quadrature is not None:
+                out["simulation"]["contact_time_quadrature"] = self.contact_time_quadrature.tolist()
+        out["files"] = self.files
+        named = set(out["outcomes"]) | set(out.get("simulation", {}))
+        out["units"] = {name: UNITS[name] for name in sorted(named) if name in UNITS}
+        return finite_or_none(out)
+
+
+def scene_json(s: Scene, constants: jkr.JKRConstants) -> dict:
+    """The scene and the pair's constants, as results.json opens."""
+    p = s.pair
+    return {
+        "scene": {
+            "name": s.name,
+            "source": s.source,
+            "separation": s.separation,
+            "gamma": p.gamma,
+            "damping": s.damping.model,
+            "eta_n": s.damping.eta_n,
+            "work_of_adhesion": p.work_of_adhesion,
+            "R_eff": p.R_eff,
+            "E_eff": p.E_eff,
+            "m_eff": p.m_eff,
+            "solver": s.solver,
+            "rtol": s.rtol,
+            "atol": s.atol,
+            "requests": list(s.requests),
+        },
+        "constants": constants.as_dict()
+        | {
+            "zeta": regime.transition_parameter(p),
+            "tabor_mu": regime.tabor_parameter(p),
+            "regime": regime.regime(p),
+            "s0": p.s0,
+            "Fc_dmt": regime.dmt_pull_off_force(p),
+        },
+    }
+
+
+def run_scene(
+    scene: Scene,
+    out_dir: str | Path | None = None,
+    *,
+    progress: bool = True,
+    client: Client | None = None,
+    painters: Sequence[Painter] = (),
+) -> SceneRun | SweepRun:
+    """Compute the scene's requests; write results (and figures) to ``out_dir`` if given, replacing
+    an earlier run there as a whole (:mod:`dynamics.app.output`). An unusable ``out_dir`` is refused
+    before any work. A scene of many impacts is streamed (:mod:`dynamics.app.sweep`: a
+    :class:`~dynamics.app.sweep.SweepRun`); ``client`` (a ``dask.distributed.Client``) runs the
+    integration on its cluster. ``painters``: :class:`~dynamics.app.painter.Painter` processes
+    started earlier (the CLI starts them before it loads the scene), which draw the figures if the
+    run writes them; they are closed when the run ends, used or not. Without any, a run that writes
+    figures starts its own (:func:`dynamics.app.painter.start`)."""
+    from . import sweep
+
+    try:
+        if sweep.streamed(scene):  # draws its figures itself, at the end: not needed
+            painter.close_all(painters)
+            return sweep.run_sweep(scene, out_dir, progress=progress, client=client)
+        folder = OutputFolder(out_dir) if out_dir is not None else None
+        if folder is None or not scene.wants("figures"):
+            painter.close_all(painters)  # not needed: ended now, not after the run
+            painters = ()
+        elif not painters:
+            painters = painter.start()
+        return _run(scene, folder, progress, client, painters)
+    finally:
+        painter.close_all(painters)
+
+
+def _run(
+    scene: Scene,
+    folder: OutputFolder | None,
+    progress: bool,
+    client: Client | None,
+    painters: Sequence[Painter],
+) -> SceneRun:
+    phases = _Phases(scene, folder is not None, progress)
+    try:
+        run = _compute(scene, progress, phases, client)
+        if folder is not None:
+            phases.next("writing the results")
+            _write_files(run, folder, painters)
+            folder.commit()
+        phases.close()
+    finally:
+        try:  # the painters first: one may still be writing into the staging folder
+            painter.close_all(painters)
+        finally:  # (even if a second Ctrl-C comes while the painters are ended)
+            if folder is not None:
+                folder.discard()
+    return run
+
+
+class _Phases:
+    """A progress bar over the whole run, one step a phase, on stderr (none when not ``shown``)."""
+
+    def __init__(self, scene: Scene, writes: bool, shown: bool):
+        integrates = any(scene.wants(r) for r in ("verification", "trajectories", "figures"))
+        total = 1 + integrates + scene.wants("verification") + scene.wants("figures") + writes
+        self.bar = None
+        if shown:
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=total,
+                desc="jkr-impact",
+                unit="phase",
+                leave=False,
+                bar_format="{desc}: {n}/{total} phases [{elapsed}]",
+            )
+
+    def next(self, name: str) -> None:
+        if self.bar is not None:
+            if self.bar.desc != "jkr-impact":
+                self.bar.update()
+            self.bar.set_description_str(f"jkr-impact: {name}")
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _compute(
+    scene: Scene, progress: bool, phases: _Phases | None = None, client: Client | None = None
+) -> SceneRun:
+    phases = phases or _Phases(scene, False, False)
+    pair, rule, v = scene.pair, scene.separation, scene.velocities
+    phases.next("closed form")
+    run = SceneRun(scene, jkr.jkr_constants(pair), jkr.impact_outcomes(pair, v, rule))
+    options = solve_options(scene)
+    # Figures need dense output for three impacts. A short sweep gets it for all its impacts in the
+    # batch itself: the same steps and numbers, and one compiled program instead of two. But dense
+    # output holds the solver's data of every step up to max_steps, ~4 MB an impact, so longer
+    # sweeps run their three apart.
+    dense = scene.wants("trajectories") or (scene.wants("figures") and v.size <= DENSE_FIGURE_SWEEP)
+    if any(scene.wants(r) for r in ("verification", "trajectories", "figures")):
+        from ..simulation.impact import simulate_impacts
+
+        phases.next(f"integrating {v.size} impact{'s' if v.size > 1 else ''}")
+        run.result = simulate_impacts(
+            pair,
+            v,
+            trajectory=dense,
+            samples=scene.samples,
+            progress=progress,
+            client=client,
+            **options,
+        )
+    if scene.wants("verification"):
+        phases.next("contact times by quadrature")
+        run.contact_time_quadrature = jkr.contact_time(pair, v, rule)
+    if scene.wants("figures"):
+        phases.next("trajectories for the figures")
+        result = run.result
+        if result is None:  # figures are among the requests that integrate, above
+            raise RuntimeError("the figures need the batch integration, which did not run")
+        picks = representative_impacts(result, run.v_stick)
+        if result.trajectory is not None:
+            run.representatives = [result[i] for i in picks]
+        else:
+            traced = simulate_impacts(
+                pair, v[picks], trajectory=True, samples=scene.samples, progress=progress, **options
+            )
+            run.representatives = [traced[i] for i in range(len(traced))]
+    return run
+
+
+def representative_impacts(result: ImpactResult, v_stick: float) -> list[int]:
+    """At most three impacts to draw: the fastest that sticks, the one nearest v = 2·v_s among the
+    rebounds, and the fastest."""
+    v, stuck = np.asarray(result.v_impact), np.asarray(result.stuck)
+    picks = []
+    if stuck.any():
+        picks.append(int(np.flatnonzero(stuck)[np.argmax(v[stuck])]))
+    if (~stuck).any():
+        rebounds = np.flatnonzero(~stuck)
+        picks.append(int(rebounds[np.argmin(np.abs(np.log(v[rebounds] / (2.0 * v_stick))))]))
+    picks.append(int(np.argmax(v)))
+    return list(dict.fromkeys(picks))
+
+
+def _write_files(run: SceneRun, folder: OutputFolder, painters: Sequence[Painter]) -> None:
+    """Every requested file into the staging folder; the figures by ``painters`` if there are
+    any, shared out between them (:func:`dynamics.app.figures.shares`), else here."""
+    scene, staging = run.scene, folder.staging
+    if staging is None:
+        raise RuntimeError("the output folder was committed or discarded already")
+    names = ["results.json"] + [
+        name
+        for request, name in (
+            ("verification", "verification.txt"),
+            ("trajectories", "trajectories.npz"),
+        )
+        if scene.wants(request)
+    ]
+    names += list(figures.SCENE_FIGURES) if scene.wants("figures") else []
+    run.files = [str(folder.path / n) for n in names]
+    drawing: list[tuple[Painter | None, tuple[str, ...]]] = []
+    if scene.wants("figures"):  # handed over first, drawn while the rest is written
+        if run.result is None:
+            raise RuntimeError("the figures need the batch integration, which did not run")
+        points = figures.Points(np.asarray(run.result.v_impact), np.asarray(run.result.e_n))
+        job = (scene.pair, points, run.representatives, scene.separation, staging)
+        shares = figures.shares(max(len(painters), 1))
+        drawing = [
+            (p if p.send((*job, share)) else None, share) for p, share in zip(painters, shares)
+        ]
+        drawing += [(None, share) for share in shares[len(drawing) :]]
+    (staging / "results.json").write_text(json.dumps(run.as_json(), indent=1))
+    if scene.wants("verification"):
+        (staging / "verification.txt").write_text(run.text() + "\n")
+    if scene.wants("trajectories"):
+        result = run.result
+        if result is None or not isinstance(result.trajectory, tuple):
+            raise RuntimeError("a trajectories run has no batch of trajectories to save")
+        arrays = {
+            f"impact{i}_{k}": getattr(t, k)
+            for i, t in enumerate(result.trajectory)
+            for k in TRAJECTORY_FIELDS
+        }
+        units = {name: UNITS[name] for name in ("v_impact", *TRAJECTORY_FIELDS)}
+        np.savez_compressed(
+            staging / "trajectories.npz",
+            v_impact=result.v_impact,
+            units=np.array(json.dumps(units)),  # {quantity: unit}, as JSON
+            **arrays,
+        )
+    for p, share in drawing:  # any a painter did not draw (it failed or was missing): here
+        if p is None or p.answer() is None:
+            figures.scene_figures(*job, share)
+
+
+def finite_or_none(x: Any) -> Any:
+    """JSON has no inf or NaN: non-finite floats become null (documented in docs/scenes.md)."""
+    if isinstance(x, dict):
+        return {k: finite_or_none(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):  # (finite floats, the common case, without a call each)
+        return [v if type(v) is float and math.isfinite(v) else finite_or_none(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, np.generic):
+        return x.item()
+    return x

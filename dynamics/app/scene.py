@@ -1,0 +1,438 @@
+"""Scene files: a TOML description of bodies, contact, impact speeds, solver and outputs.
+
+See ``docs/scenes.md`` for the format and ``dynamics/scenes/default.toml`` for an example. Every
+problem is reported as :class:`SceneError` naming the key and its line before any work is done.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from dataclasses import dataclass, replace
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..numerics import settings
+from ..physics import hamaker, jkr
+from ..physics import materials as library
+from ..physics import validation as check
+from ..physics.bodies import Material, Pair, Sphere, Wall
+from ..physics.damping import MODELS, Damping
+from .speeds import Speeds
+
+#: What a scene can ask for, cheapest first (docs/scenes.md says what each one costs).
+REQUESTS = ("outcomes", "verification", "trajectories", "figures")
+
+_TOP_KEYS = {"name", "materials", "body1", "body2", "contact", "impact", "solver", "output"}
+_KEYS = {
+    "body1": {"radius", "material", "mass", "wall"},
+    "body2": {"radius", "material", "mass", "wall"},
+    "contact": {
+        "gamma",
+        "work_of_adhesion",
+        "hamaker",
+        "hamaker_constant",
+        "equilibrium_separation",
+        "separation",
+        "damping",
+        "eta_n",
+    },
+    "impact": {"velocity", "v_over_v_stick", "gap"},
+    "solver": {"method", "rtol", "atol", "max_steps"},
+    "output": {"requests", "samples", "chunk", "table"},
+}
+_RANGE_KEYS = {"start", "stop", "num", "spacing"}
+
+
+class SceneError(check.InputError):
+    """A scene file is malformed or holds an invalid value; the message names key and line."""
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    pair: Pair
+    separation: str
+    speeds: Speeds  # [m/s], made a chunk at a time for a sweep (dynamics.app.speeds)
+    gap: float
+    solver: str
+    rtol: float
+    atol: float
+    max_steps: int
+    requests: tuple[str, ...]
+    source: str
+    damping: Damping = (
+        Damping()
+    )  # normal damping in contact (dynamics.physics.damping), LAMMPS's models
+    #: Points of each contact solve in a trajectory (two solves: 2·samples points an impact).
+    samples: int = 400
+    #: Impacts a chunk of a streamed sweep (dynamics.app.sweep); None: the sweep's default.
+    chunk: int | None = None
+    #: A streamed sweep also writes its tables as CSV (every impact, a line each).
+    table: bool = True
+
+    def wants(self, request: str) -> bool:
+        return request in self.requests
+
+    @cached_property
+    def velocities(self) -> np.ndarray:
+        """Every impact speed [m/s] as one array (a streamed sweep takes them a chunk at a time)."""
+        return self.speeds.array()
+
+
+def default_scene_text() -> str:
+    return resources.files(__package__).joinpath("scenes/default.toml").read_text(encoding="utf-8")
+
+
+def load_scene(path: str | Path) -> Scene:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SceneError(f"cannot read scene file {str(path)!r}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise SceneError(
+            f"{path}: not a text file in UTF-8 (byte {exc.start} is "
+            f"{exc.object[exc.start : exc.start + 1]!r}); a scene file is TOML text"
+        ) from None
+    return parse_scene(text, source=str(path))
+
+
+def default_scene() -> Scene:
+    return parse_scene(default_scene_text(), source="built-in default scene")
+
+
+def parse_scene(text: str, source: str = "<scene>") -> Scene:
+    """Parse and validate a scene; raises :class:`SceneError` naming the key and its line."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SceneError(
+            f"{source}: nested too deeply to be a scene (arrays or tables inside each other)"
+        ) from None
+    where = _Locator(text, source)
+    try:
+        return _build(data, where, source)
+    except SceneError:
+        raise
+    except check.InputError as exc:  # a value rejected by the physics classes
+        raise SceneError(f"{source}: {exc}") from None
+
+
+class _Locator:
+    """Finds the line of ``table.key`` in the scene text, for error messages."""
+
+    def __init__(self, text: str, source: str):
+        self.lines, self.source = text.splitlines(), source
+
+    def line(self, table: str, key: str | None) -> int | None:
+        current = ""
+        for number, raw in enumerate(self.lines, start=1):
+            line = raw.split("#", 1)[0].strip()
+            header = re.fullmatch(r"\[\s*([^\]]+?)\s*\]", line)
+            if header:
+                current = header.group(1).replace('"', "")
+                if key is None and current == table:
+                    return number
+                continue
+            if (
+                key is not None
+                and current == table
+                and re.match(rf'"?{re.escape(key)}"?\s*=', line)
+            ):
+                return number
+        return None
+
+    def error(
+        self, table: str, key: str | None, message: str, *, named: bool = False
+    ) -> SceneError:
+        """A SceneError at ``table.key``; ``named`` if ``message`` already starts with the key."""
+        line = self.line(table, key)
+        at = f", line {line}" if line else ""
+        name = "" if named else ".".join(x for x in (table, key) if x) + ": "
+        return SceneError(f"{self.source}{at}: {name}{message}")
+
+    def real(self, table: str, key: str, value: object, **bounds: Any) -> float:
+        try:
+            return check.real(f"{table}.{key}", value, **bounds)
+        except check.InputError as exc:
+            raise self.error(table, key, str(exc), named=True) from None
+
+
+def _build(data: dict, where: _Locator, source: str) -> Scene:
+    _reject_unknown(data, _TOP_KEYS, "", where)
+    for table, keys in _KEYS.items():
+        if table in data:
+            if not isinstance(data[table], dict):
+                raise where.error(table, None, "must be a table")
+            _reject_unknown(data[table], keys, table, where)
+    materials = _materials(data.get("materials", {}), where)
+    body1, body2 = (_body(data.get(name), name, materials, where) for name in ("body1", "body2"))
+    if isinstance(body1, Wall) and isinstance(body2, Wall):
+        raise where.error("body2", "wall", "both bodies are walls; at least one must be a sphere")
+    contact = data.get("contact", {})
+    separation = contact.get("separation", "alpha_s")
+    if separation not in jkr.SEPARATION_RULES:
+        raise where.error(
+            "contact",
+            "separation",
+            f"{separation!r} is not valid; choose one of "
+            f"{', '.join(map(repr, jkr.SEPARATION_RULES))}",
+        )
+    s0 = where.real(
+        "contact",
+        "equilibrium_separation",
+        contact.get("equilibrium_separation", hamaker.CUTOFF),
+        low=0.0,
+    )
+    pair = Pair(body1, body2, _gamma(contact, s0, where), s0=s0)
+    speeds = _velocities(data.get("impact", {}), pair, separation, where)
+    impact = data.get("impact", {})
+    solver = _solver(data.get("solver", {}), where)
+    requests = data.get("output", {}).get("requests", ["outcomes", "verification"])
+    if not isinstance(requests, list) or not requests or any(r not in REQUESTS for r in requests):
+        raise where.error(
+            "output",
+            "requests",
+            f"{requests!r} is not valid; give a non-empty list of {', '.join(map(repr, REQUESTS))}",
+        )
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise where.error("", "name", "must be a string")
+    return Scene(
+        name=name,
+        pair=pair,
+        separation=separation,
+        speeds=speeds,
+        gap=where.real("impact", "gap", impact.get("gap", 0.0), low=0.0, low_open=False),
+        **solver,
+        requests=tuple(dict.fromkeys(requests)),
+        source=source,
+        damping=_damping(contact, where),
+        **_output_sizes(data.get("output", {}), where),
+    )
+
+
+def _damping(contact: dict, where: _Locator) -> Damping:
+    """contact.damping (a LAMMPS damping model) and contact.eta_n (its coefficient)."""
+    model = contact.get("damping", "none")
+    if not isinstance(model, str):
+        raise where.error(
+            "contact",
+            "damping",
+            f"{model!r} is not valid; choose one of {', '.join(map(repr, MODELS))}",
+        )
+    eta = where.real("contact", "eta_n", contact.get("eta_n", 0.0), low=0.0, low_open=False)
+    try:
+        return Damping(model, eta)
+    except check.InputError as exc:
+        key = "damping" if str(exc).startswith("damping model") else "eta_n"
+        raise where.error("contact", key, f"contact.{exc}", named=True) from None
+
+
+#: [output] keys that are integers, with their valid ranges.
+_OUTPUT_SIZES = {"samples": (2, 100_000), "chunk": (1, 10**7)}
+
+
+def _output_sizes(table: dict, where: _Locator) -> dict:
+    """``samples``, ``chunk`` and ``table`` of [output], where given, checked."""
+    out = {}
+    for key, (low, high) in _OUTPUT_SIZES.items():
+        if key in table:
+            value = table[key]
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise where.error(
+                    "output",
+                    key,
+                    f"output.{key} = {value!r} is not valid; valid "
+                    f"range: integer in [{low}, {high:g}]",
+                    named=True,
+                )
+            out[key] = value
+    if "table" in table:
+        if not isinstance(table["table"], bool):
+            value = table["table"]
+            raise where.error(
+                "output", "table", f"output.table = {value!r} is not true or false", named=True
+            )
+        out["table"] = table["table"]
+    return out
+
+
+#: Scene keys of [solver] and the settings they give (dynamics.numerics.settings).
+_SOLVER_KEYS = {"method": "solver", "rtol": "rtol", "atol": "atol", "max_steps": "max_steps"}
+
+
+def _solver(table: dict, where: _Locator) -> dict:
+    """The [solver] table as checked settings, defaults filled in
+    (dynamics.numerics.settings.DEFAULTS)."""
+    out = {}
+    for key, setting in _SOLVER_KEYS.items():
+        try:
+            out[setting] = settings.check_field(
+                setting, table.get(key, settings.DEFAULTS[setting]), f"solver.{key}"
+            )
+        except check.InputError as exc:
+            raise where.error("solver", key, str(exc), named=True) from None
+    return out
+
+
+def _reject_unknown(table: dict, known: set[str], name: str, where: _Locator) -> None:
+    for key in table:
+        if key not in known:
+            raise where.error(
+                name, key, f"unknown key; known keys here: {', '.join(sorted(known))}"
+            )
+
+
+def _materials(table: dict, where: _Locator) -> dict[str, Material]:
+    if not isinstance(table, dict):
+        raise where.error("materials", None, "must be a table of named materials")
+    out = {}
+    for name, props in table.items():
+        section = f"materials.{name}"
+        if not isinstance(props, dict):
+            raise where.error(section, None, "must be a table with E, nu, rho")
+        _reject_unknown(props, {"E", "nu", "rho"}, section, where)
+        for key in ("E", "nu", "rho"):
+            if key not in props:
+                raise where.error(section, None, f"missing key {key!r}")
+        out[name] = Material(
+            E=where.real(section, "E", props["E"], low=0.0),
+            nu=where.real(section, "nu", props["nu"], low=-1.0, high=0.5),
+            rho=where.real(section, "rho", props["rho"], low=0.0),
+            name=name,
+        )
+    return out
+
+
+def _body(table: dict | None, name: str, materials: dict[str, Material], where: _Locator):
+    if table is None:
+        raise where.error(name, None, f"missing table [{name}]")
+    material = table.get("material")
+    if material not in materials:  # not defined in the scene: the material library
+        if (
+            not isinstance(material, str)
+            or material.strip().lower().replace(" ", "_").replace("-", "_") not in library.names()
+        ):
+            known = ", ".join(sorted(materials)) or "none"
+            raise where.error(
+                name,
+                "material",
+                f"{material!r} is neither a material of this scene (defined: {known}) "
+                f"nor in the material library ({', '.join(library.names())})",
+            )
+        materials = {**materials, material: library.material(material)}
+    wall = table.get("wall", False)
+    if not isinstance(wall, bool):
+        raise where.error(name, "wall", f"{wall!r} is not true or false")
+    if wall:
+        for key in ("radius", "mass"):
+            if key in table:
+                raise where.error(
+                    name, key, "a wall is flat and immovable: it takes no radius or mass"
+                )
+        return Wall(materials[material])
+    if "radius" not in table:
+        raise where.error(name, None, "missing key 'radius' (or set wall = true)")
+    mass = table.get("mass")
+    return Sphere(
+        radius=where.real(name, "radius", table["radius"], low=0.0),
+        material=materials[material],
+        mass=None if mass is None else where.real(name, "mass", mass, low=0.0),
+    )
+
+
+_GAMMA_SOURCES = ("gamma", "work_of_adhesion", "hamaker", "hamaker_constant")
+
+
+def _gamma(contact: dict, s0: float, where: _Locator) -> float:
+    """gamma from exactly one of: gamma, work_of_adhesion (w = 2·gamma), a Hamaker constant, or a
+    Table 8.2 entry {material, against, medium}; the last two through (8.113) at s0."""
+    given = [key for key in _GAMMA_SOURCES if key in contact]
+    if len(given) != 1:
+        raise where.error(
+            "contact",
+            None,
+            "give exactly one of gamma (Fc = 3·pi·gamma·R*), work_of_adhesion (w = 2·gamma), "
+            "hamaker_constant [J] or hamaker = {material, against, medium} (Table 8.2)",
+        )
+    key = given[0]
+    if key == "gamma":
+        return where.real("contact", key, contact[key], low=0.0, low_open=False)
+    if key == "work_of_adhesion":
+        return where.real("contact", key, contact[key], low=0.0, low_open=False) / 2.0
+    if key == "hamaker_constant":
+        return hamaker.surface_energy(where.real("contact", key, contact[key], low=0.0), s0)
+    entry = contact[key]
+    if not isinstance(entry, dict) or "material" not in entry:
+        raise where.error(
+            "contact", key, "must be a table {material = ..., against = ..., medium = ...}"
+        )
+    _reject_unknown(entry, {"material", "against", "medium"}, "contact.hamaker", where)
+    try:
+        A = hamaker.hamaker(
+            entry["material"], entry.get("against", "silica"), entry.get("medium", "vacuum")
+        )
+    except check.InputError as exc:
+        raise where.error("contact", key, str(exc)) from None
+    return hamaker.surface_energy(A, s0)
+
+
+def _velocities(impact: dict, pair: Pair, separation: str, where: _Locator) -> Speeds:
+    if ("velocity" in impact) == ("v_over_v_stick" in impact):
+        raise where.error("impact", None, "give exactly one of velocity [m/s] and v_over_v_stick")
+    key = "velocity" if "velocity" in impact else "v_over_v_stick"
+    speeds = _list_or_range(impact[key], key, where)
+    if key == "v_over_v_stick":
+        v_stick = jkr.sticking_velocity(pair, separation)
+        if v_stick == 0.0:
+            raise where.error(
+                "impact",
+                key,
+                "the pair has no sticking velocity (gamma = 0); give velocity [m/s] instead",
+            )
+        if speeds.listed is not None:
+            return Speeds(listed=speeds.listed * v_stick)
+        speeds = replace(speeds, factor=v_stick)
+    return speeds
+
+
+def _list_or_range(value, key: str, where: _Locator) -> Speeds:
+    if isinstance(value, dict):
+        _reject_unknown(value, _RANGE_KEYS, f"impact.{key}", where)
+        try:
+            start = check.real(f"impact.{key}.start", value.get("start"), low=0.0)
+            stop = check.real(f"impact.{key}.stop", value.get("stop"), low=0.0)
+        except check.InputError as exc:
+            raise where.error("impact", key, str(exc), named=True) from None
+        num, spacing = value.get("num", 10), value.get("spacing", "log")
+        if isinstance(num, bool) or not isinstance(num, int) or not 1 <= num <= 10**7:
+            raise where.error(
+                "impact", key, f"num = {num!r} is not valid; valid range: integer in [1, 1e7]"
+            )
+        if spacing not in ("log", "linear"):
+            raise where.error(
+                "impact", key, f"spacing = {spacing!r} is not valid; choose 'log' or 'linear'"
+            )
+        return Speeds(start=start, stop=stop, num=num, spacing=spacing)
+    if not isinstance(value, list):
+        value = [value]
+    try:
+        values = np.atleast_1d(check.real_array(f"impact.{key}", value, low=0.0))
+    except check.InputError as exc:
+        raise where.error("impact", key, str(exc), named=True) from None
+    if values.ndim != 1:
+        raise where.error(
+            "impact",
+            key,
+            "must be a number or a flat list of numbers, got a nested list of shape "
+            f"{values.shape}",
+        )
+    return Speeds(listed=values)

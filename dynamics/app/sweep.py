@@ -1,0 +1,388 @@
+"""Streamed sweeps: a scene of many impacts computed a chunk at a time into columnar files, in
+memory that does not grow with the number of impacts, resumable after a kill, on this machine or on
+a Dask cluster (:mod:`dynamics.engine.distributed`).
+
+A scene is streamed when it has more than ``STREAM_ABOVE`` impacts (``TRAJECTORIES_ABOVE`` with
+trajectories) or sets ``[output] chunk`` (docs/scenes.md). Its impacts are cut into chunks of
+``chunk_size`` impacts; each chunk is computed whole (closed form, and the integration and
+quadrature where the scene asks for them) and kept as its own files in the **chunk store**
+(:mod:`dynamics.app.chunks`), a folder beside the output, under a name that is its content key: the
+scene's computing fields, the chunk index and size, and the code (every module of the package and
+the libraries' versions). A chunk in the store is finished (it is written under a temporary name
+and renamed), and it is never computed again: a run killed part-way and started again with the
+same scene and output computes only the missing chunks.
+
+When every chunk is there, the outputs are assembled from the store, in chunk order, into the
+staging folder of :class:`dynamics.app.output.OutputFolder`, which is then swapped in: the output is
+complete or absent (or the earlier run), and an interrupted run leaves its chunks for the next. The
+files do not depend on which run, process or worker computed a chunk: an interrupted and resumed
+sweep gives the same bytes as an uninterrupted one. The store is removed once its output is in
+place.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import tempfile
+import time
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..engine.provenance import code_version
+from ..physics import jkr
+from ..physics.results import BATCH_LEVEL, TRAJECTORY_FIELDS, ImpactResult
+from . import columns
+from .chunks import ChunkStore, store_folder
+from .output import OutputFolder
+from .scene import Scene
+from .sweep_summary import Picks, Summary
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+#: Scenes of more impacts than this are streamed, and so are scenes of more trajectories than
+#: TRAJECTORIES_ABOVE (the dense output of ~4 MB an impact is held only a chunk at a time).
+STREAM_ABOVE = 10_000
+TRAJECTORIES_ABOVE = 100
+#: Impacts a chunk: the closed form and the integration (a multiple of the program width, 512).
+CHUNK = 65_536
+#: Bytes of trajectory samples a chunk may hold (8 quantities of 2·samples float64 an impact).
+TRAJECTORY_CHUNK_BYTES = 16 * 2**20
+# A trajectory's quantities (results.TRAJECTORY_FIELDS) are stored as fixed-size lists of
+# 2·samples points (the contact phase).
+
+
+def streamed(scene: Scene) -> bool:
+    n = scene.speeds.size
+    return (
+        scene.chunk is not None
+        or n > STREAM_ABOVE
+        or (scene.wants("trajectories") and n > TRAJECTORIES_ABOVE)
+    )
+
+
+def chunk_size(scene: Scene) -> int:
+    if scene.chunk is not None:
+        return scene.chunk
+    if scene.wants("trajectories"):
+        return max(
+            1,
+            min(CHUNK, TRAJECTORY_CHUNK_BYTES // (len(TRAJECTORY_FIELDS) * 8 * 2 * scene.samples)),
+        )
+    return CHUNK
+
+
+def integrates(scene: Scene) -> bool:
+    return any(scene.wants(r) for r in ("verification", "trajectories", "figures"))
+
+
+def tables_of(scene: Scene) -> tuple[str, ...]:
+    """The tables (files) a chunk of ``scene`` holds."""
+    names = (
+        ["outcomes"]
+        + ["simulation"] * integrates(scene)
+        + ["trajectories"] * scene.wants("trajectories")
+    )
+    return tuple(names)
+
+
+# --- content keys ---
+
+
+def scene_key(scene: Scene, size: int) -> str:
+    """What every chunk of ``scene`` cut into chunks of ``size`` is made from (not the scene's name
+    or file)."""
+    from .runner import solve_options
+
+    made_from = dict(
+        code=code_version(),
+        pair=scene.pair,
+        **solve_options(scene),
+        samples=scene.samples if scene.wants("trajectories") else None,  # only trajectories use it
+        tables=tables_of(scene),
+        quadrature=scene.wants("verification"),
+        size=size,
+    )
+    # (the pair and the damping as their reprs)
+    digest = hashlib.sha256(json.dumps(made_from, sort_keys=True, default=repr).encode())
+    digest.update(scene.speeds.identity())
+    return digest.hexdigest()
+
+
+# --- one chunk ---
+
+
+def compute_chunk(
+    scene: Scene, index: int, size: int
+) -> tuple[dict[str, dict[str, np.ndarray]], dict]:
+    """The tables of chunk ``index`` (impacts index·size to (index+1)·size − 1), by name, and the
+    integration's timing. A pure function of its arguments: what a worker runs."""
+    lo = index * size
+    v = scene.speeds.chunk(lo, lo + size)
+    tables = {"outcomes": dict(jkr.impact_outcomes(scene.pair, v, scene.separation))}
+    timing: dict = {}
+    if integrates(scene):
+        from ..simulation.impact import simulate_impacts
+        from .runner import solve_options
+
+        result = simulate_impacts(
+            scene.pair,
+            v,
+            trajectory=scene.wants("trajectories"),
+            samples=scene.samples,
+            **solve_options(scene),
+        )
+        tables["simulation"] = result_columns(result)
+        if scene.wants("verification"):
+            tables["simulation"]["contact_time_quadrature"] = jkr.contact_time(
+                scene.pair, v, scene.separation
+            )
+        if scene.wants("trajectories"):
+            tables["trajectories"] = trajectory_columns(result, lo, scene.samples)
+        timing = result.timing or {}
+    return tables, timing
+
+
+def result_columns(result: ImpactResult) -> dict[str, np.ndarray]:
+    """Every per-impact field of a batch result, by name (a new field flows through)."""
+    return {
+        f.name: np.asarray(getattr(result, f.name))
+        for f in fields(result)
+        if f.name not in BATCH_LEVEL
+    }
+
+
+def trajectory_columns(result: ImpactResult, first: int, samples: int) -> dict[str, np.ndarray]:
+    """The contact phase of every trajectory, 2·samples points an impact, as (impacts, 2·samples)
+    arrays; the flights before and after are exact straight lines given by the scalar fields
+    (t_contact, v_impact; t_separation, alpha_end, v_rebound)."""
+    trajectories = result.trajectory
+    if not isinstance(trajectories, tuple):
+        raise ValueError("trajectory_columns needs a batch result run with trajectory=True")
+    points = 2 * samples
+    out = {"impact": np.arange(first, first + len(result), dtype=np.int64)}
+    starts = [
+        int(np.searchsorted(tr.t, t0)) for tr, t0 in zip(trajectories, np.asarray(result.t_contact))
+    ]
+    for name in TRAJECTORY_FIELDS:
+        out[name] = np.stack(
+            [getattr(tr, name)[s : s + points] for tr, s in zip(trajectories, starts)]
+        )
+    return out
+
+
+# --- the run ---
+
+
+@dataclass
+class SweepRun:
+    """A streamed sweep: its summary (what results.json and the printed table show) and files."""
+
+    scene: Scene
+    constants: jkr.JKRConstants
+    chunks: int
+    chunk: int
+    computed: int  # chunks computed by this run (the rest were in the store)
+    summary: dict = field(default_factory=dict)
+    timing: dict = field(default_factory=dict)
+    files: list[str] = field(default_factory=list)
+
+    @property
+    def v_stick(self) -> float:
+        return self.constants.sticking_velocity(self.scene.separation)
+
+    def text(self) -> str:
+        from . import report
+
+        s = self.scene
+        parts = report.scene_header(s, self.constants)
+        parts += [
+            "",
+            f"Streamed sweep: {s.speeds.size} impacts in {self.chunks} chunk"
+            f"{'s' * (self.chunks > 1)} of {min(self.chunk, s.speeds.size)} "
+            f"({self.computed} computed by this run, {self.chunks - self.computed} found finished)",
+        ]
+        for name, summary in self.summary.items():
+            parts += [
+                "",
+                f"{name.capitalize()} (every impact: {name}.parquet)",
+                report.summary_table(summary),
+            ]
+        if "checks" in self.summary.get("simulation", {}):
+            parts.append(report.checks_line(self.summary["simulation"]["checks"]))
+        if self.files:
+            parts += ["", "Wrote: " + ", ".join(self.files)]
+        return "\n".join(parts)
+
+    def as_json(self) -> dict:
+        from .runner import finite_or_none, scene_json
+
+        out = scene_json(self.scene, self.constants)
+        out["sweep"] = dict(
+            impacts=self.scene.speeds.size,
+            chunks=self.chunks,
+            chunk=self.chunk,
+            computed=self.computed,
+            reused=self.chunks - self.computed,
+            timing=self.timing,
+        )
+        out["summary"] = self.summary
+        out["files"] = self.files
+        return finite_or_none(out)
+
+
+def run_sweep(
+    scene: Scene,
+    out_dir: str | Path | None = None,
+    *,
+    progress: bool = True,
+    client: Client | None = None,
+) -> SweepRun:
+    """Compute a streamed sweep chunk by chunk (on ``client``'s Dask cluster if given) and write
+    its outputs to ``out_dir`` (see the module docstring); without ``out_dir`` the chunks are kept
+    in a temporary folder for the run and only the summary is returned."""
+    # speeds the pair cannot represent are refused before any work, as in a short scene
+    jkr.impact_speeds(scene.pair, scene.speeds.extremes())
+    folder = OutputFolder(out_dir) if out_dir is not None else None
+    size = chunk_size(scene)
+    key = scene_key(scene, size)
+    temporary: Path | None
+    if folder is not None:
+        temporary = None
+        chunk_folder = store_folder(folder.path, key)
+    else:
+        temporary = Path(tempfile.mkdtemp(prefix="jkr-impact-sweep-"))
+        chunk_folder = temporary / "chunks"
+    store = ChunkStore(chunk_folder, key)
+    count = -(-scene.speeds.size // size)
+    run = SweepRun(scene, jkr.jkr_constants(scene.pair), count, size, 0)
+    try:
+        start = time.perf_counter()
+        run.computed = _fill(store, scene, size, count, progress, client, run.timing)
+        run.timing["chunks"] = time.perf_counter() - start
+        start = time.perf_counter()
+        staging = folder.staging if folder is not None else temporary
+        if staging is None:
+            raise RuntimeError("the output folder has no staging folder: committed or discarded")
+        _assemble(run, store, staging, folder, progress)
+        run.timing["writing"] = time.perf_counter() - start
+        if folder is not None:
+            folder.commit()
+            store.remove()
+    finally:
+        if folder is not None:
+            folder.discard()
+        if temporary is not None:
+            shutil.rmtree(temporary, ignore_errors=True)
+    return run
+
+
+def _fill(
+    store: ChunkStore,
+    scene: Scene,
+    size: int,
+    count: int,
+    progress: bool,
+    client: Client | None,
+    timing: dict,
+) -> int:
+    """Compute the chunks missing from ``store``; the number computed."""
+    missing = [i for i in range(count) if not store.has(i)]
+    if client is not None:
+        from ..engine.distributed import map_chunks
+
+        done = map_chunks(client, compute_chunk, scene, size, missing)
+    else:
+        done = ((i, compute_chunk(scene, i, size)) for i in missing)
+    for index, (tables, chunk_timing) in _progress(done, len(missing), progress, "computing"):
+        store.put(index, tables)
+        for name in ("compile", "run"):
+            timing[name] = timing.get(name, 0.0) + chunk_timing.get(name, 0.0)
+        timing.setdefault("programs", []).extend(chunk_timing.get("programs", []))
+    return len(missing)
+
+
+def _progress(items: Iterable, total: int, shown: bool, doing: str) -> Iterator:
+    if not shown or total <= 1:
+        return iter(items)
+    from tqdm import tqdm
+
+    return iter(tqdm(items, total=total, unit="chunk", desc=f"jkr-impact: {doing}", leave=False))
+
+
+def _assemble(
+    run: SweepRun, store: ChunkStore, staging: Path, folder: OutputFolder | None, progress: bool
+) -> None:
+    """The outputs from the stored chunks, in order: the Parquet files, the CSV tables, the summary,
+    results.json and the figures."""
+    scene = run.scene
+    names = tables_of(scene)
+    about = dict(
+        scene=scene.name,
+        separation=scene.separation,
+        conventions="SI units; gamma is the surface energy (work of adhesion w = 2 gamma); "
+        "trajectories hold the contact phase, 2*samples points",
+    )
+    streams = {name: columns.Stream(staging / f"{name}.parquet", about) for name in names}
+    csv = {
+        name: columns.CsvTable(staging / f"{name}.csv")
+        for name in names
+        if name != "trajectories" and scene.table
+    }
+    summaries = {name: Summary() for name in names if name != "trajectories"}
+    picks = Picks(scene.speeds.size, run.v_stick)
+    picked_from = "simulation" if "simulation" in names else "outcomes"
+    try:
+        for index in _progress(range(run.chunks), run.chunks, progress, "writing"):
+            for name in names:
+                arrow_table = store.table(index, name)
+                streams[name].append(arrow_table)
+                if name in summaries:
+                    values = columns.numpy_columns(arrow_table)
+                    summaries[name].add(values)
+                    if name in csv:
+                        csv[name].append(arrow_table)
+                    if name == picked_from:
+                        picks.add(index * run.chunk, values)
+    finally:
+        writers: list[columns.Stream | columns.CsvTable] = [*streams.values(), *csv.values()]
+        for writer in writers:
+            writer.close()
+    run.summary = {name: summary.result() for name, summary in summaries.items()}
+    written = [*(f"{n}.parquet" for n in names), *(f"{n}.csv" for n in csv)]
+    if scene.wants("figures"):
+        written += _figures(scene, picks, staging)
+    written.append("results.json")
+    base = folder.path if folder is not None else None
+    run.files = [str(base / n) for n in written] if base is not None else []
+    (staging / "results.json").write_text(json.dumps(run.as_json(), indent=1))
+
+
+def _figures(scene: Scene, picks: Picks, staging: Path) -> list[str]:
+    """The scene's figures: the e_n points picked, and the representative impacts integrated again
+    with their trajectories."""
+    from ..simulation.impact import simulate_impacts
+    from . import figures
+    from .runner import solve_options
+
+    traced = simulate_impacts(
+        scene.pair,
+        np.array(picks.speeds()),
+        trajectory=True,
+        samples=scene.samples,
+        **solve_options(scene),
+    )
+    figures.scene_figures(
+        scene.pair,
+        picks.restitution(),
+        [traced[i] for i in range(len(traced))],
+        scene.separation,
+        staging,
+    )
+    return list(figures.SCENE_FIGURES)

@@ -1,0 +1,117 @@
+"""What a streamed sweep reports of all its impacts without holding them: a summary of every
+column, the verification's largest deviations, and the points and impacts its figures draw, each
+gathered a chunk at a time (:mod:`dynamics.app.sweep`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import columns
+from .figures import Points
+
+#: At most this many impacts' e_n are drawn in the restitution figure of a streamed sweep.
+FIGURE_POINTS = 4000
+
+
+class Summary:
+    """Count, minimum, mean and maximum of every numeric column over the chunks (finite values),
+    the number of true values of every flag, and the verification's largest deviations."""
+
+    def __init__(self) -> None:
+        self.columns: dict[str, dict] = {}
+        self.checks: dict[str, float] = {}
+
+    def add(self, values: dict[str, np.ndarray]) -> None:
+        for name, x in values.items():
+            entry = self.columns.setdefault(name, {"unit": columns.unit(name)})
+            if x.dtype == bool:
+                entry["true"] = entry.get("true", 0) + int(np.count_nonzero(x))
+            elif np.issubdtype(x.dtype, np.number):
+                _accumulate(entry, x.astype(np.float64))
+        for name, deviation in _deviations(values).items():
+            # np.maximum keeps a NaN (Python's max would drop it): a deviation that is not a
+            # number must show in the summary, not vanish behind a good one
+            self.checks[name] = float(np.maximum(self.checks.get(name, 0.0), deviation))
+
+    def result(self) -> dict:
+        out = {}
+        for name, entry in self.columns.items():
+            entry = dict(entry)
+            if "sum" in entry:
+                entry["mean"] = entry.pop("sum") / entry["finite"] if entry["finite"] else None
+            out[name] = entry
+        return {"columns": out, "checks": self.checks} if self.checks else {"columns": out}
+
+
+def _accumulate(entry: dict, x: np.ndarray) -> None:
+    finite = x[np.isfinite(x)]
+    entry["finite"] = entry.get("finite", 0) + int(finite.size)
+    entry["not_finite"] = entry.get("not_finite", 0) + int(x.size - finite.size)
+    if finite.size:
+        entry["min"] = min(entry.get("min", np.inf), float(finite.min()))
+        entry["max"] = max(entry.get("max", -np.inf), float(finite.max()))
+        entry["sum"] = entry.get("sum", 0.0) + float(finite.sum())
+
+
+def _deviations(values: dict[str, np.ndarray]) -> dict[str, float]:
+    """The integration against the closed form, where a chunk holds both: largest |de_n| of the
+    rebounds, |dE − Ws|/KE, the relative contact-time error against quadrature; and the most
+    steps."""
+    if "de_n" not in values:
+        return {}
+    rebound = ~values["stuck"]
+    out = {
+        "max_abs_de_n": _largest(np.abs(values["de_n"][rebound])),
+        "max_abs_dW_over_KE": _largest(np.abs(values["dW"] / values["kinetic_energy"])),
+        "max_steps": _largest(values["steps"]),
+    }
+    if "contact_time_quadrature" in values:
+        ratio = values["contact_time"][rebound] / values["contact_time_quadrature"][rebound]
+        out["max_abs_dt_c_over_t_c"] = _largest(np.abs(ratio - 1.0))
+    return out
+
+
+def _largest(x: np.ndarray) -> float:
+    """The largest value, NaN if any is NaN (np.max propagates it), 0 for none."""
+    return float(np.max(x)) if x.size else 0.0
+
+
+class Picks:
+    """What the figures of a streamed sweep draw: the e_n of at most FIGURE_POINTS impacts (evenly
+    spread by index) and the representative impacts of
+    :func:`dynamics.app.runner.representative_impacts`,
+    found a chunk at a time."""
+
+    def __init__(self, total: int, v_stick: float) -> None:
+        self.every = max(1, -(-total // FIGURE_POINTS))
+        self.v_stick = v_stick
+        self.points: list[tuple[np.ndarray, np.ndarray]] = []
+        self.best: dict[str, tuple[float, float]] = {}  # role -> (score, speed)
+
+    def add(self, first: int, values: dict[str, np.ndarray]) -> None:
+        v, stuck = values["v_impact"], values["stuck"]
+        keep = (np.arange(first, first + v.size) % self.every) == 0
+        self.points.append((v[keep], values["e_n"][keep]))
+        if stuck.any():
+            self._offer("stuck", float(v[stuck].max()), float(v[stuck].max()))
+        if (~stuck).any():
+            distance = np.abs(np.log(v[~stuck] / (2.0 * self.v_stick)))
+            i = int(np.argmin(distance))
+            self._offer("rebound", -float(distance[i]), float(v[~stuck][i]))
+        self._offer("fastest", float(v.max()), float(v.max()))
+
+    def _offer(self, role: str, score: float, speed: float) -> None:
+        if role not in self.best or score > self.best[role][0]:
+            self.best[role] = (score, speed)
+
+    def speeds(self) -> list[float]:
+        return list(
+            dict.fromkeys(
+                self.best[r][1] for r in ("stuck", "rebound", "fastest") if r in self.best
+            )
+        )
+
+    def restitution(self) -> Points:
+        """The drawn points, as the figures read them (fields v_impact and e_n)."""
+        v, e_n = (np.concatenate([p[i] for p in self.points]) for i in (0, 1))
+        return Points(v, e_n)
