@@ -15,8 +15,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from dynamics.app import columns, sweep
-from dynamics.app.runner import solve_options
-from dynamics.app.scene import SceneError, parse_scene
+from dynamics.app.scene import SceneError, parse_scene, solve_options
 from dynamics.app.speeds import Speeds
 from dynamics.physics import jkr
 from dynamics.physics.results import BATCH_LEVEL, ImpactResult

@@ -10,14 +10,13 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from ..physics import jkr
+from ..physics import hamaker, jkr, oblique
 from ..physics.bodies import Pair
+from ..physics.jkr import JKRConstants
+from ..physics.results import ImpactResult, Trajectory
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
-
-    from ..physics.jkr import JKRConstants
-    from ..physics.results import ImpactResult, Trajectory
 
 
 @dataclass(frozen=True)
@@ -92,8 +91,6 @@ def prepare(names: Sequence[str] = SCENE_FIGURES) -> None:
 
 def _trajectory(r: ImpactResult) -> Trajectory:
     """The trajectory of one impact (run with ``trajectory=True``)."""
-    from ..physics.results import Trajectory
-
     if not isinstance(r.trajectory, Trajectory):
         raise ValueError("the figures need single impacts run with trajectory=True")
     return r.trajectory
@@ -324,8 +321,6 @@ def warm_up(sink) -> None:
 def interaction_energy(pair: Pair, A: float, path: Path) -> None:
     """Van der Waals energy against separation (Fig. 8.20's shape): Hamaker's law (8.92) down to
     its cut-off, and the Lennard-Jones form whose repulsion gives the minimum near s0."""
-    from ..physics import hamaker
-
     s0 = pair.s0
     s = np.linspace(0.52 * s0, 8 * s0, 800)
     fig, ax = _figure(ONE_PANEL)
@@ -356,8 +351,6 @@ def interaction_energy(pair: Pair, A: float, path: Path) -> None:
 def peeling(pair: Pair, path: Path) -> None:
     """Contact radius against tangential force (Savkoor & Briggs, 8.129) at several normal loads,
     each curve ending at the critical force (8.130) with the smallest radius (8.131)."""
-    from ..physics import oblique
-
     c = jkr.jkr_constants(pair)
     fig, ax = _figure(ONE_PANEL)
     for load in (-0.5, 0.0, 1.0, 3.0):

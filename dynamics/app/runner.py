@@ -16,52 +16,25 @@ JAX is imported only for a request that integrates: an ``outcomes`` scene needs 
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypedDict
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..physics import jkr, regime
-from ..physics.damping import Damping
+from ..physics import jkr
 from ..physics.results import TRAJECTORY_FIELDS, ImpactOutcomes, ImpactResult
-from . import figures, painter, report
+from ..simulation.impact import simulate_impacts
+from . import figures, painter, report, sweep
 from .columns import UNITS
 from .output import OutputFolder
 from .painter import Painter
-from .scene import Scene
+from .records import finite_or_none, scene_json
+from .scene import Scene, solve_options
 
 if TYPE_CHECKING:
     from distributed import Client
-
-    from .sweep import SweepRun
-
-
-class SolveOptions(TypedDict):
-    """The scene's solver keywords of simulate_impacts, the same for every call of a run."""
-
-    gap: float
-    separation: str
-    rtol: float
-    atol: float
-    solver: str
-    max_steps: int
-    damping: Damping
-
-
-def solve_options(scene: Scene) -> SolveOptions:
-    """The keyword arguments of :func:`dynamics.simulation.impact.simulate_impacts` a scene sets."""
-    return SolveOptions(
-        gap=scene.gap,
-        separation=scene.separation,
-        rtol=scene.rtol,
-        atol=scene.atol,
-        solver=scene.solver,
-        max_steps=scene.max_steps,
-        damping=scene.damping,
-    )
 
 
 #: Sweeps of at most this many impacts take the figures' dense output from the batch (see
@@ -141,37 +114,6 @@ class SceneRun:
         return finite_or_none(out)
 
 
-def scene_json(s: Scene, constants: jkr.JKRConstants) -> dict:
-    """The scene and the pair's constants, as results.json opens."""
-    p = s.pair
-    return {
-        "scene": {
-            "name": s.name,
-            "source": s.source,
-            "separation": s.separation,
-            "gamma": p.gamma,
-            "damping": s.damping.model,
-            "eta_n": s.damping.eta_n,
-            "work_of_adhesion": p.work_of_adhesion,
-            "R_eff": p.R_eff,
-            "E_eff": p.E_eff,
-            "m_eff": p.m_eff,
-            "solver": s.solver,
-            "rtol": s.rtol,
-            "atol": s.atol,
-            "requests": list(s.requests),
-        },
-        "constants": constants.as_dict()
-        | {
-            "zeta": regime.transition_parameter(p),
-            "tabor_mu": regime.tabor_parameter(p),
-            "regime": regime.regime(p),
-            "s0": p.s0,
-            "Fc_dmt": regime.dmt_pull_off_force(p),
-        },
-    }
-
-
 def run_scene(
     scene: Scene,
     out_dir: str | Path | None = None,
@@ -179,7 +121,7 @@ def run_scene(
     progress: bool = True,
     client: Client | None = None,
     painters: Sequence[Painter] = (),
-) -> SceneRun | SweepRun:
+) -> SceneRun | sweep.SweepRun:
     """Compute the scene's requests; write results (and figures) to ``out_dir`` if given, replacing
     an earlier run there as a whole (:mod:`dynamics.app.output`). An unusable ``out_dir`` is refused
     before any work. A scene of many impacts is streamed (:mod:`dynamics.app.sweep`: a
@@ -188,8 +130,6 @@ def run_scene(
     started earlier (the CLI starts them before it loads the scene), which draw the figures if the
     run writes them; they are closed when the run ends, used or not. Without any, a run that writes
     figures starts its own (:func:`dynamics.app.painter.start`)."""
-    from . import sweep
-
     try:
         if sweep.streamed(scene):  # draws its figures itself, at the end: not needed
             painter.close_all(painters)
@@ -237,7 +177,7 @@ class _Phases:
         total = 1 + integrates + scene.wants("verification") + scene.wants("figures") + writes
         self.bar = None
         if shown:
-            from tqdm import tqdm
+            from tqdm import tqdm  # (~40 ms to import: only for a progress bar)
 
             self.bar = tqdm(
                 total=total,
@@ -272,8 +212,6 @@ def _compute(
     # sweeps run their three apart.
     dense = scene.wants("trajectories") or (scene.wants("figures") and v.size <= DENSE_FIGURE_SWEEP)
     if any(scene.wants(r) for r in ("verification", "trajectories", "figures")):
-        from ..simulation.impact import simulate_impacts
-
         phases.next(f"integrating {v.size} impact{'s' if v.size > 1 else ''}")
         run.result = simulate_impacts(
             pair,
@@ -366,16 +304,3 @@ def _write_files(run: SceneRun, folder: OutputFolder, painters: Sequence[Painter
     for p, share in drawing:  # any a painter did not draw (it failed or was missing): here
         if p is None or p.answer() is None:
             figures.scene_figures(*job, share)
-
-
-def finite_or_none(x: Any) -> Any:
-    """JSON has no inf or NaN: non-finite floats become null (documented in docs/scenes.md)."""
-    if isinstance(x, dict):
-        return {k: finite_or_none(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):  # (finite floats, the common case, without a call each)
-        return [v if type(v) is float and math.isfinite(v) else finite_or_none(v) for v in x]
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, np.generic):
-        return x.item()
-    return x

@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -436,3 +436,29 @@ def _list_or_range(value, key: str, where: _Locator) -> Speeds:
             f"{values.shape}",
         )
     return Speeds(listed=values)
+
+
+class SolveOptions(TypedDict):
+    """The scene's solver keywords of simulate_impacts, the same for every call of a run."""
+
+    gap: float
+    separation: str
+    rtol: float
+    atol: float
+    solver: str
+    max_steps: int
+    damping: Damping
+
+
+def solve_options(scene: Scene) -> SolveOptions:
+    """The keyword arguments of :func:`dynamics.simulate_impacts` a scene sets (one definition, for
+    scene runs and streamed sweeps alike)."""
+    return SolveOptions(
+        gap=scene.gap,
+        separation=scene.separation,
+        rtol=scene.rtol,
+        atol=scene.atol,
+        solver=scene.solver,
+        max_steps=scene.max_steps,
+        damping=scene.damping,
+    )

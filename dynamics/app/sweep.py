@@ -34,13 +34,16 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..engine.distributed import map_chunks
 from ..engine.provenance import code_version
 from ..physics import jkr
 from ..physics.results import BATCH_LEVEL, TRAJECTORY_FIELDS, ImpactResult
-from . import columns
+from ..simulation.impact import simulate_impacts
+from . import columns, figures, report
 from .chunks import ChunkStore, store_folder
 from .output import OutputFolder
-from .scene import Scene
+from .records import finite_or_none, scene_json
+from .scene import Scene, solve_options
 from .sweep_summary import Picks, Summary
 
 if TYPE_CHECKING:
@@ -98,8 +101,6 @@ def tables_of(scene: Scene) -> tuple[str, ...]:
 def scene_key(scene: Scene, size: int) -> str:
     """What every chunk of ``scene`` cut into chunks of ``size`` is made from (not the scene's name
     or file)."""
-    from .runner import solve_options
-
     made_from = dict(
         code=code_version(),
         pair=scene.pair,
@@ -128,9 +129,6 @@ def compute_chunk(
     tables = {"outcomes": dict(jkr.impact_outcomes(scene.pair, v, scene.separation))}
     timing: dict = {}
     if integrates(scene):
-        from ..simulation.impact import simulate_impacts
-        from .runner import solve_options
-
         result = simulate_impacts(
             scene.pair,
             v,
@@ -198,8 +196,6 @@ class SweepRun:
         return self.constants.sticking_velocity(self.scene.separation)
 
     def text(self) -> str:
-        from . import report
-
         s = self.scene
         parts = report.scene_header(s, self.constants)
         parts += [
@@ -221,8 +217,6 @@ class SweepRun:
         return "\n".join(parts)
 
     def as_json(self) -> dict:
-        from .runner import finite_or_none, scene_json
-
         out = scene_json(self.scene, self.constants)
         out["sweep"] = dict(
             impacts=self.scene.speeds.size,
@@ -295,8 +289,6 @@ def _fill(
     """Compute the chunks missing from ``store``; the number computed."""
     missing = [i for i in range(count) if not store.has(i)]
     if client is not None:
-        from ..engine.distributed import map_chunks
-
         done = map_chunks(client, compute_chunk, scene, size, missing)
     else:
         done = ((i, compute_chunk(scene, i, size)) for i in missing)
@@ -311,7 +303,7 @@ def _fill(
 def _progress(items: Iterable, total: int, shown: bool, doing: str) -> Iterator:
     if not shown or total <= 1:
         return iter(items)
-    from tqdm import tqdm
+    from tqdm import tqdm  # (~40 ms to import: only for a progress bar)
 
     return iter(tqdm(items, total=total, unit="chunk", desc=f"jkr-impact: {doing}", leave=False))
 
@@ -367,10 +359,6 @@ def _assemble(
 def _figures(scene: Scene, picks: Picks, staging: Path) -> list[str]:
     """The scene's figures: the e_n points picked, and the representative impacts integrated again
     with their trajectories."""
-    from ..simulation.impact import simulate_impacts
-    from . import figures
-    from .runner import solve_options
-
     traced = simulate_impacts(
         scene.pair,
         np.array(picks.speeds()),

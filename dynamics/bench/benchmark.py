@@ -31,7 +31,9 @@ import subprocess
 import tempfile
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -39,13 +41,16 @@ import numpy as np
 import numpy.typing as npt
 from scipy.integrate import solve_ivp
 
+from ..app.scene import default_scene_text
 from ..engine import runtime
+from ..peers import lammps_reference
 from ..physics import branch, jkr
 from ..physics.bodies import Material, Pair, Sphere
-from ..physics.damping import Damping
+from ..physics.damping import MODELS, Damping, dimensionless_coefficient, eta_for_beta
 from ..physics.results import ImpactResult
 from ..physics.scaling import impact_scales
 from ..simulation.impact import simulate_impact, simulate_impacts
+from ..simulation.sticking import damped_sticking_velocity
 
 TOLERANCES = (1e-4, 1e-6, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
 #: The C core costs microseconds a run, so it gets a finer grid of tolerances.
@@ -157,7 +162,7 @@ def diffrax_rows(
             de, dt = single.errors(
                 np.array([r.e_n for r in results]), np.array([r.contact_time for r in results])
             )
-            steps = float(np.mean([r.steps for r in results]))
+            steps = sum(float(r.steps) for r in results) / len(results)
             rows.append(
                 Row(
                     f"diffrax {solver}{suffix}",
@@ -348,8 +353,6 @@ def verlet_rows(case: Case, steps_per_contact: Sequence[int]) -> list[Row]:
 def c_core_rows(case: Case, tolerances: Sequence[float], repeat: int = 20) -> tuple[list[Row], str]:
     """The FMU's C core, compiled with its driver fmu/bench/bench_core.c; ([], reason) if no
     compiler."""
-    from importlib import resources
-
     cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
     if not cc:
         return [], "no C compiler"
@@ -453,7 +456,6 @@ def lammps_rows(
 def _in_fresh_process(function, *args):
     """``function(*args)`` in a fresh (spawned) process, for LAMMPS (see :func:`lammps_rows`)."""
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(
         max_workers=1, mp_context=multiprocessing.get_context("spawn")
@@ -464,8 +466,6 @@ def _in_fresh_process(function, *args):
 def _lammps_rows(case: Case, steps_per_contact, damping=None) -> tuple[list[Row], str]:
     """LAMMPS's rows; without ``damping`` against the pull_off closed form, with it against the
     case's references (which then are of the pull_off rule)."""
-    from ..peers import lammps_reference
-
     start = time.perf_counter()
     why = lammps_reference.available()
     if why:
@@ -523,9 +523,6 @@ def damped_case(n: int) -> tuple[Case, Damping]:
     """Impacts of the default pair with viscoelastic damping, pull_off rule, from just above the
     damped sticking velocity to 100 elastic v_s; the reference e_n and contact times are this
     project's at rtol = atol = 1e-14."""
-    from ..physics.damping import eta_for_beta
-    from ..simulation.sticking import damped_sticking_velocity
-
     pair = default_pair()
     v_s = float(jkr.sticking_velocity(pair, "pull_off"))
     properties = (pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, 3.0 * v_s)
@@ -540,8 +537,6 @@ def damped_case(n: int) -> tuple[Case, Damping]:
 def damped_rows(quick: bool = False) -> tuple[list[Row], list[str]]:
     """Run time against error with damping: this project (single and batch), scipy DOP853 with
     the same damping and LAMMPS (in a fresh process, as :func:`lammps_rows`)."""
-    from ..physics.damping import MODELS, dimensionless_coefficient
-
     single, d = damped_case(8 if quick else 20)
     batch, _ = damped_case(512 if quick else 4096)
     tolerances = (1e-6, 1e-9, 1e-12) if quick else (1e-6, 1e-8, 1e-10, 1e-12)
@@ -634,8 +629,6 @@ def scene_costs() -> list[dict]:
     """Wall time of ``jkr-impact run`` on the default scene by request, each in a fresh process:
     first with an empty cache (as on a fresh install), then again with the cache it left."""
     import sys
-
-    from ..app.scene import default_scene_text
 
     rows = []
     for requests in (

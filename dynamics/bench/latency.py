@@ -15,6 +15,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from importlib import metadata
 from pathlib import Path
 
 from ..app.scene import default_scene_text
@@ -81,8 +82,6 @@ def _timed(argv: list[str], env: dict[str, str]) -> tuple[float, str]:
 
 
 def _version(distribution: str) -> str:
-    from importlib import metadata
-
     try:
         return metadata.version(distribution)
     except metadata.PackageNotFoundError:

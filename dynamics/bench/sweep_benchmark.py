@@ -19,6 +19,9 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ..app.scene import parse_scene
+from ..app.sweep import run_sweep
+
 if TYPE_CHECKING:
     from distributed import Client
 
@@ -74,9 +77,6 @@ def scaling_table(impacts: int, folder: Path) -> str:
     """One verification sweep: this process alone, then LocalClusters of 1 and 2 workers (warm:
     each setup runs the sweep once to build its programs, then once timed)."""
     from distributed import Client, LocalCluster
-
-    from ..app.scene import parse_scene
-    from ..app.sweep import run_sweep
 
     scene = parse_scene(SCENE.format(num=impacts, requests='["verification"]', chunk=8192))
     rows = ["| where | wall [s] | µs an impact |", "|---|---:|---:|"]

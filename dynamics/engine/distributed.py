@@ -27,11 +27,11 @@ from .provenance import code_version
 if TYPE_CHECKING:
     from distributed import Client
 
-    from ..app.scene import Scene
     from ..numerics.settings import Settings
 
-#: What the function mapped over the cluster returns.
+#: What the function mapped over the cluster returns, and what it is handed (a scene).
 R = TypeVar("R")
+S = TypeVar("S")
 #: Chunks submitted a worker thread at a time (one running, one queued behind it).
 IN_FLIGHT = 2
 #: Impacts a task of :func:`run_chunks` (16 calls of the wide program,
@@ -84,7 +84,11 @@ def check_workers(client: Client) -> None:
 
 
 def map_chunks(
-    client: Client, function: Callable[..., R], scene: Scene, size: int, indices: Sequence[int]
+    client: Client,
+    function: Callable[[S, int, int], R],
+    scene: S,
+    size: int,
+    indices: Sequence[int],
 ) -> Iterator[tuple[int, R]]:
     """``(i, function(scene, i, size))`` for every i of ``indices``, computed on the cluster, in the
     order they finish; the scene is sent to the workers once."""

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
+from ..physics import validation as check
+
 #: The diffrax solvers a program can use (dynamics.numerics.integrator.SOLVERS maps them to their
 #: classes).
 SOLVER_NAMES = ("Tsit5", "Dopri5", "Dopri8")
@@ -39,8 +41,6 @@ MAX_STEPS = (16, 1 << 20)
 def check_field(key: str, value, label: str | None = None):
     """``value`` of the solver setting ``key`` (solver, rtol, atol or max_steps), checked against
     its range; the error names ``label`` (default: the key)."""
-    from ..physics import validation as check
-
     label = label or key
     if key == "solver":
         return check.choice(label, value, SOLVER_NAMES)

@@ -26,6 +26,8 @@ from ..physics import jkr
 from ..physics import validation as check
 from ..physics.bodies import Material, Pair, Sphere
 from ..physics.results import ImpactResult
+from ..simulation.impact import simulate_impact
+from . import lammps_reference
 from .lammps_coeff import JKRCoefficients, parse
 
 #: Onsets of contact, spread evenly over one step, at which each time step is run.
@@ -125,9 +127,6 @@ def run_check(
     [kg/m³]) at ``v_impact`` [m/s] (default: 3 times the elastic pull_off v_s), and run LAMMPS at
     ``dt`` [s] (default: the exact contact time over 100), dt/2 and dt/4. Bad input is refused
     before LAMMPS starts."""
-    from ..simulation.impact import simulate_impact
-    from . import lammps_reference
-
     coeff = parse(line)
     radius, density = check.real("radius", radius, low=0.0), check.real("density", density, low=0.0)
     pair = _pair(coeff, radius, density)
@@ -161,8 +160,6 @@ def _pair(coeff: JKRCoefficients, radius: float, density: float) -> Pair:
 
 def _lammps_row(pair: Pair, v: float, dt: float, t_c: float, lines: list[str]) -> StepRow:
     """LAMMPS at step dt, the contact beginning at PHASES points of a step; stuck after 20 t_c."""
-    from . import lammps_reference
-
     max_steps = int(min(1e8, 20 * t_c / dt + 10))
     e_n = [
         lammps_reference.lammps_run(

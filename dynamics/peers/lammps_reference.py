@@ -47,6 +47,7 @@ from __future__ import annotations
 import ctypes
 import math
 from functools import cache
+from importlib import metadata
 from typing import Any
 
 from ..physics import jkr
@@ -63,8 +64,6 @@ MAX_CONTACT_TIMES = 20
 
 def _load_mpi() -> None:
     """Load the mpich wheel's libmpi.so.12 globally, so that dlopen of liblammps.so finds it."""
-    from importlib import metadata
-
     try:
         files = metadata.files("mpich") or []
     except metadata.PackageNotFoundError:  # no mpich wheel: liblammps may still find a system MPI

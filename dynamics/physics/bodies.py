@@ -12,7 +12,6 @@ import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
-from . import regime
 from . import validation as check
 from .scaling import NORMAL, jkr_length
 
@@ -176,7 +175,7 @@ class Pair:
                 )
                 yield (
                     "Tabor parameter",
-                    lambda: regime.tabor_parameter(self),
+                    lambda: self.tabor_parameter,
                     "s0, gamma, the radii and moduli",
                 )
 
@@ -222,6 +221,18 @@ class Pair:
         """G* [Pa]: 1/G* = (2-nu1)/G1 + (2-nu2)/G2 (Mindlin's tangential stiffness)."""
         return 1.0 / (
             self.body1.material.tangential_compliance + self.body2.material.tangential_compliance
+        )
+
+    @property
+    def tabor_parameter(self) -> float:
+        """Tabor's parameter mu = (R*·w²/(E*²·s0³))^(1/3) (Tabor 1977), w = 2·gamma: where the pair
+        lies between DMT and JKR contact (:mod:`dynamics.physics.regime`). Each factor's power is
+        taken first: E*² or s0³ alone can overflow where mu cannot."""
+        third = 1.0 / 3.0
+        return (
+            self.R_eff**third
+            * self.work_of_adhesion ** (2.0 * third)
+            / (self.E_eff ** (2.0 * third) * self.s0)
         )
 
     @property

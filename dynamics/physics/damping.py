@@ -43,6 +43,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from . import validation as check
+from .scaling import impact_scales
 
 #: The damping models, by their LAMMPS names: the exponent p of c̃ = β·s^(2p), the unit of η_n0.
 MODELS = {
@@ -135,8 +136,6 @@ def eta_for_beta(
 ) -> float:
     """η_n0 of ``model`` whose dimensionless coefficient β is ``beta`` for an impact of a pair with
     effective R*, E*, m*, surface energy gamma at speed v (β is linear in η_n0)."""
-    from .scaling import impact_scales
-
     sc = impact_scales(R, E, m, gamma, v)
     return beta / float(dimensionless_coefficient(model, 1.0, m, float(sc.A), float(sc.T)))
 

@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 from functools import lru_cache, wraps
 from types import ModuleType
-from typing import TYPE_CHECKING, TypeVar, overload
+from typing import TypeVar, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -27,10 +27,8 @@ import numpy.typing as npt
 from . import branch
 from . import validation as check
 from .bodies import Pair
+from .results import ImpactOutcomes
 from .scaling import impact_scales, jkr_length, representable, speed_range
-
-if TYPE_CHECKING:
-    from .results import ImpactOutcomes
 
 #: Separation rules; each is also the name of its point in
 #: :data:`dynamics.physics.branch.CUBE_RATIO`.
@@ -500,8 +498,6 @@ def impact_outcomes(
     impact energy for a stuck pair), and the state at maximum compression from the energy
     balance: an :class:`~dynamics.physics.results.ImpactOutcomes` (attributes, or a dict of arrays).
     """
-    from .results import ImpactOutcomes
-
     v = impact_speeds(pair, v_impact)
     e_n = restitution(pair, v, separation)
     sc = impact_scales(pair.R_eff, pair.E_eff, pair.m_eff, pair.gamma, v)
@@ -526,7 +522,7 @@ def _turning_points(kappa: float, v0: float, separation: str) -> tuple[float, fl
     s_contact = branch.point("contact", kappa)
     level = branch.potential(s_contact, kappa) + 0.5 * v0 * v0
     s_sep = branch.point(separation_rule(separation), kappa)
-    from scipy import optimize
+    from scipy import optimize  # (~0.4 s to import; only the bound pair's period needs it)
 
     low = optimize.brentq(
         lambda s: branch.potential(s, kappa) - level, s_sep, s_contact, xtol=1e-300, rtol=1e-15
@@ -540,7 +536,7 @@ def oscillation_period(kappa: float, v0: float, separation: str = "alpha_s") -> 
     Between the turning points v² = 2(E − Ũ(s)) = 2(s − low)(high − s)·g(s), where g is Ũ(s) − E
     divided by (s − low)(s − high) (polynomial division, no cancellation), so dτ = ds/|v| and
     dt̃ = (dα̃/ds)·dτ integrate with quad's (s − low)^(-1/2)(high − s)^(-1/2) weight."""
-    from scipy import integrate
+    from scipy import integrate  # (~0.5 s to import; only the quadratures need it)
 
     low, high = _turning_points(kappa, v0, separation)
     energy = branch.potential(high, kappa)

@@ -35,14 +35,9 @@ def dmt_pull_off_force(pair: Pair) -> float:
 
 
 def tabor_parameter(pair: Pair) -> float:
-    """mu = (R*·w²/(E*²·s0³))^(1/3), w = 2·gamma, s0 = ``pair.s0`` (each factor's power taken
-    first: E*² or s0³ alone can overflow where mu cannot)."""
-    third = 1.0 / 3.0
-    return (
-        pair.R_eff**third
-        * pair.work_of_adhesion ** (2.0 * third)
-        / (pair.E_eff ** (2.0 * third) * pair.s0)
-    )
+    """mu = (R*·w²/(E*²·s0³))^(1/3), w = 2·gamma, s0 = ``pair.s0``
+    (:attr:`dynamics.physics.bodies.Pair.tabor_parameter`)."""
+    return pair.tabor_parameter
 
 
 def transition_parameter(pair: Pair) -> float:

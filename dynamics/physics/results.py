@@ -200,7 +200,7 @@ class ImpactResult:
     #: How each impact's integration ended: "ok", or the name of the failure
     #: (dynamics.numerics.status.Status); only ``simulate_impacts(..., throw=False)`` returns
     #: failed impacts, with NaN in their integrated fields.
-    status: Value = "ok"
+    status: str | np.ndarray = "ok"
 
     def __len__(self) -> int:
         return int(np.size(self.v_impact))

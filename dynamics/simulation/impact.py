@@ -355,7 +355,7 @@ def closed_form_beside(
 
 
 def _tell_stderr(message: str) -> None:
-    from tqdm import tqdm
+    from tqdm import tqdm  # (~40 ms to import: only for progress=True)
 
     tqdm.write(f"jkr-impact: {message} ...", file=sys.stderr)  # above any progress bar on stderr
 

@@ -19,6 +19,7 @@ from ..physics.bodies import Pair
 from ..physics.damping import Damping, as_damping
 from ..physics.results import IntegrationError
 from ..physics.validation import InputError
+from .impact import simulate_impact, simulate_impacts
 
 #: The search starts this far below the elastic sticking velocity, where the pair must stick.
 BELOW = 1e-6
@@ -70,8 +71,6 @@ def damped_sticking_velocity(
     arguments rtol, atol, solver, max_steps of :func:`dynamics.simulation.impact.simulate_impact`).
     With no damping, and for a Hertz pair (gamma = 0, nothing to stick with), the closed form is
     returned."""
-    from .impact import simulate_impact
-
     damping = as_damping(damping)
     jkr.separation_rule(separation)
     if not (isinstance(xtol, float) and 1e-15 <= xtol <= 1e-2):
@@ -119,8 +118,6 @@ def restitution_curves(
 ) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
     """label -> (speeds [m/s], integrated e_n, sticking velocity) for each Damping of
     ``dampings`` (label -> Damping), for :func:`dynamics.app.figures.restitution_with_damping`."""
-    from .impact import simulate_impacts
-
     v = np.asarray(speeds, dtype=np.float64)
     out = {}
     for label, d in dampings.items():
