@@ -37,3 +37,41 @@ def silica_pair() -> Pair:
 @pytest.fixture
 def wall_pair() -> Pair:
     return Pair(Sphere(5e-6, SILICA), Wall(STEEL), gamma=0.03)
+
+
+def _quick_tier(config: pytest.Config) -> bool:
+    """Whether this run is the quick tier, ``pytest -m "not slow"``."""
+    return "not slow" in (config.getoption("markexpr") or "")
+
+
+#: Set (to a file) to list every quick-tier test that traces a program, each with a cold cache and
+#: an empty memory of programs, instead of failing them: how the tiers were sorted.
+TIER_REPORT = os.environ.get("JKR_IMPACT_TIER_REPORT")
+
+
+@pytest.fixture(autouse=True)
+def _the_quick_tier_traces_no_program(request):
+    """In the quick tier a test may compile the shipped default programs (dynamics.engine.shipped)
+    but trace none: a test that needs another program (tracing and compiling it takes seconds)
+    belongs to the full suite, marked slow. Fails the test that does, naming the cause."""
+    if not _quick_tier(request.config):
+        yield
+        return
+    from dynamics.engine import cache, executor
+
+    if TIER_REPORT:
+        executor.clear_memory()
+        cache.set_directory(tempfile.mkdtemp(prefix="jkr-impact-tier-"))
+    before = cache.stats["traced"]
+    yield
+    traced = cache.stats["traced"] - before
+    if TIER_REPORT:
+        cache.set_directory()
+        if traced:
+            with open(TIER_REPORT, "a") as f:
+                f.write(f"{request.node.nodeid}\n")
+    elif traced:
+        pytest.fail(
+            f"traced {traced} program(s) in the quick tier: mark the test slow, or write the "
+            "shipped traces anew if a traced module changed (python -m dynamics.shipped)"
+        )

@@ -1,6 +1,7 @@
 """The traces shipped with the package (dynamics.engine.shipped) are the traces of today's source,
 and one that is not this process's own trace is never used."""
 
+import hashlib
 import json
 import os
 import shutil
@@ -317,3 +318,89 @@ def test_the_wait_for_jax_is_not_counted_as_the_programs_time(monkeypatch):
     monkeypatch.setattr(runtime, "jax_module", lambda: time.sleep(0.5))
     clock.wait_for_jax()
     assert clock.waited >= 0.5 and clock.seconds() < 0.25
+
+
+@pytest.mark.slow
+def test_a_newer_diffrax_still_uses_the_shipped_programs(tmp_path):
+    """The shipped traces are keyed on the package's traced source, the program and jaxlib, not on
+    diffrax's version: a fresh process that finds diffrax 0.7.99 installed (its metadata, ahead of
+    the real one on the path: the same code under another version) compiles the default programs
+    from the shipped traces without tracing and without importing diffrax."""
+    if not usable_here():
+        pytest.skip("the shipped traces are of another jaxlib: none is used here")
+    info = tmp_path / "diffrax-0.7.99.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: diffrax\nVersion: 0.7.99\n")
+    done = python(
+        """
+        import json, sys
+        from importlib import metadata
+        import dynamics
+        from dynamics import Material, Pair, Sphere, cache
+        silica = Material(E=7.2e10, nu=0.17, rho=2200.0)
+        pair = Pair(Sphere(5e-6, silica), Sphere(5e-6, silica), gamma=0.03)
+        dynamics.simulate_impact(pair, 0.1)
+        dynamics.simulate_impacts(pair, [0.01 * 1.3**k for k in range(40)])
+        dynamics.simulate_impact(pair, 0.1, trajectory=True)
+        print(json.dumps(dict(
+            diffrax_version=metadata.version("diffrax"), diffrax="diffrax" in sys.modules,
+            traced=cache.stats["traced"], compiled=cache.stats["compiled"],
+        )))
+        """,
+        JKR_IMPACT_CACHE="off",
+        PYTHONPATH=os.pathsep.join(filter(None, [str(tmp_path), os.environ.get("PYTHONPATH")])),
+    )
+    assert done.returncode == 0, done.stderr
+    got = json.loads(done.stdout.splitlines()[-1])
+    assert got == dict(diffrax_version="0.7.99", diffrax=False, traced=0, compiled=3)
+
+
+@pytest.mark.slow
+def test_a_tampered_shipped_trace_does_not_poison_the_cache(tmp_path, monkeypatch, silica_pair):
+    """A shipped trace altered together with its index entry (so that its SHA-256 matches) is
+    compiled and cached; the restored, pristine package then never loads that program: the key of
+    a program names the shipped trace it was compiled from."""
+    import zlib
+
+    from dynamics import simulate_impact
+
+    if not usable_here():
+        pytest.skip("the shipped traces are of another jaxlib: none is used here")
+    folder = tmp_path / "programs"
+    shutil.copytree(shipped.FOLDER, folder)
+    index = json.loads((folder / "index.json").read_text())
+    key = entry(1, Settings())
+    listed = index["programs"][key]
+    text = zlib.decompress((folder / listed["file"]).read_bytes())
+    altered = text.replace(b"stablehlo.multiply", b"stablehlo.add", 1)
+    assert altered != text
+    (folder / listed["file"]).write_bytes(zlib.compress(altered))
+    listed["sha256"] = hashlib.sha256(altered).hexdigest()
+    (folder / "index.json").write_text(json.dumps(index))
+    cache.set_directory(tmp_path / "cache")
+    executor.clear_memory()
+    try:
+        with monkeypatch.context() as m:
+            m.setattr(shipped, "FOLDER", folder)
+            m.setattr(shipped, "INDEX", folder / "index.json")
+            shipped._read_index.cache_clear()
+            try:
+                simulate_impact(silica_pair, 0.1)  # the altered program (any outcome will do)
+            except Exception:
+                pass
+            stored = cache.stats["stored"]
+        shipped._read_index.cache_clear()
+        executor.clear_memory()
+        loaded = cache.stats["loaded"]
+        restored = simulate_impact(silica_pair, 0.1)
+        assert cache.stats["loaded"] == loaded and cache.stats["stored"] >= stored
+    finally:
+        cache.set_directory()
+        executor.clear_memory()
+        shipped._read_index.cache_clear()
+    cache.set_directory(None)  # the pristine program, compiled afresh
+    try:
+        assert restored.e_n == simulate_impact(silica_pair, 0.1).e_n
+    finally:
+        cache.set_directory()
+        executor.clear_memory()

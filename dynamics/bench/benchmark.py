@@ -30,9 +30,10 @@ import shutil
 import subprocess
 import tempfile
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
@@ -42,11 +43,11 @@ import numpy.typing as npt
 from scipy.integrate import solve_ivp
 
 from ..app.scene import default_scene_text
-from ..engine import runtime
+from ..engine import executor, runtime
 from ..peers import lammps_reference
 from ..physics import branch, jkr
 from ..physics.bodies import Material, Pair, Sphere
-from ..physics.damping import MODELS, Damping, dimensionless_coefficient, eta_for_beta
+from ..physics.damping import Damping, eta_for_beta
 from ..physics.results import ImpactResult
 from ..physics.scaling import impact_scales
 from ..simulation.impact import simulate_impact, simulate_impacts
@@ -196,6 +197,20 @@ def diffrax_rows(
     return rows
 
 
+def public_path_rows(single: Case, batch: Case, tolerances: Sequence[float]) -> list[Row]:
+    """The rows of :func:`diffrax_rows` for Dopri8 along the public path (JAX's own ``jax.jit``,
+    dynamics.engine.public_jit: what runs where jaxlib's client layer changed), in the same run
+    as the fast path's rows; their compile column is the whole trace and compile (no cache)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", executor.RuntimeFallbackWarning)
+        executor.use_public_path("the benchmark's public-path rows")
+        try:
+            rows = diffrax_rows(single, batch, ("Dopri8",), tolerances)
+        finally:
+            executor.use_fast_path()
+    return [replace(row, method="jax.jit Dopri8 (public path)") for row in rows]
+
+
 # --- what users write instead ---------------------------------------------------------------------
 
 
@@ -208,8 +223,8 @@ def _field(kappa):
 
 
 def _damped_field(kappa, beta, power):
-    """The field of dynamics.numerics.integrator with damping c̃ = β·s^(2·power)
-    (dynamics.physics.damping), for the state (s, v, t̃, W̃)."""
+    """The field of dynamics.numerics.integrator with damping c̃ = β·s^(2·power) (a damping
+    model's law, dynamics.physics.contact), for the state (s, v, t̃, W̃)."""
 
     def f(tau, y):
         slope = branch.approach_slope(y[0], kappa)
@@ -545,11 +560,8 @@ def damped_rows(quick: bool = False) -> tuple[list[Row], list[str]]:
     )
     p = single.pair
     A = impact_scales(p.R_eff, p.E_eff, p.m_eff, p.gamma, single.v).A
-    power = MODELS[d.model][0]
-    damped = [
-        (float(dimensionless_coefficient(d.model, d.eta_n, p.m_eff, a, T)), power)
-        for a, T in zip(A, single.T)
-    ]
+    model = d.entry  # its beta kernel; scipy's field writes c̃ = β·s^(2·power) apart from it
+    damped = [(float(model.beta(d.eta_n, p.m_eff, a, T)), model.power) for a, T in zip(A, single.T)]
     rows += scipy_rows(single, ("DOP853",), tolerances + (1e-13,), damped, " (damped)")
     steps = (100, 1000) if quick else (100, 1000, 10_000)
     more, note = _in_fresh_process(_lammps_rows, single, steps, d)
@@ -704,6 +716,7 @@ def run_benchmark(out: str | Path = "benchmark", quick: bool = False) -> dict:
     rows = diffrax_rows(
         single, batch, ("Dopri8",) if quick else ("Tsit5", "Dopri5", "Dopri8"), tolerances
     )
+    rows += public_path_rows(single, batch, (1e-9, 1e-12) if quick else tolerances)
     rows += scipy_rows(single, ("DOP853",) if quick else ("RK45", "DOP853", "LSODA"), tolerances)
     rows += verlet_rows(single, (100, 1000) if quick else (100, 1000, 10_000))
     for produce in (

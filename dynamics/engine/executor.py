@@ -43,7 +43,7 @@ from ..numerics import program as impact_program
 from ..numerics.settings import Settings
 from ..physics.damping import eta_for_beta
 from ..physics.scaling import impact_scales
-from . import cache, runtime, shipped
+from . import cache, public_jit, runtime, shipped
 
 #: Computes the program's outputs for blocks of rows of one width elsewhere, in order (the chunks
 #: of :func:`run` on a Dask cluster: dynamics.engine.distributed.remote).
@@ -76,7 +76,7 @@ def canary(settings: Settings) -> np.ndarray:
 class Program(NamedTuple):
     """A compiled impact program of one width, and how it was obtained."""
 
-    call: runtime.Executable
+    call: runtime.Executable | public_jit.JitExecutable
     width: int
     seconds: float  # to compile or load it (less any wait for JAX's import: _Clock)
     source: str  # "compiled", "loaded" (from the disk cache) or "memory" (earlier in this process)
@@ -97,12 +97,60 @@ def program(width: int, settings: Settings, notify: Callable[[str], None] | None
         found = _loaded.get((width, settings))
         if found is not None:
             return found
-        made_with = jax_settings()  # here, not in the thread, by when JAX may be half imported
-        obtained = _beside_jax_import(
-            functools.partial(_obtain, width, settings, notify, made_with)
-        )
+        obtained = _made(width, settings, notify)
         _loaded[(width, settings)] = obtained._replace(seconds=0.0, source="memory")
     return obtained
+
+
+def _made(width: int, settings: Settings, notify: Callable[[str], None] | None) -> Program:
+    """The program, along the fast path (:mod:`dynamics.engine.runtime`) unless jaxlib's client
+    layer has been found not to be what it expects; then along the public path."""
+    if not _public:
+        try:
+            made_with = jax_settings()  # here, not in the thread, by when JAX may be half imported
+            return _beside_jax_import(
+                functools.partial(_obtain, width, settings, notify, made_with)
+            )
+        except runtime.PrivateLayerChanged as exc:
+            use_public_path(str(exc))
+    return _obtain_public(width, settings, notify)
+
+
+class RuntimeFallbackWarning(UserWarning):
+    """jaxlib's client layer is not what this package expects: the programs run on ``jax.jit``."""
+
+
+def use_public_path(reason: str) -> None:
+    """Make every later program of this process along the public path
+    (:mod:`dynamics.engine.public_jit`), with one :class:`RuntimeFallbackWarning` that names
+    ``reason``; the programs made so far are forgotten. Called when jaxlib's client layer fails
+    as :mod:`dynamics.engine.runtime` uses it; tests and the benchmark call it to force the
+    public path."""
+    if not _public:
+        warnings.warn(
+            f"jaxlib's client layer is not what this jkr-impact expects ({reason}); the impact "
+            "programs run on JAX's public jax.jit instead: the same numbers to the solver's "
+            "tolerance, slower calls, and no program cache (each process compiles its programs)",
+            RuntimeFallbackWarning,
+            stacklevel=4,
+        )
+    _public[:] = [reason]
+    _loaded.clear()
+
+
+def use_fast_path() -> None:
+    """Undo :func:`use_public_path` (for tests and the benchmark)."""
+    _public.clear()
+    _loaded.clear()
+
+
+def public_path() -> str | None:
+    """Why this process runs its programs along the public path, or None (the fast path)."""
+    return _public[0] if _public else None
+
+
+#: The reason this process runs on the public path; empty on the fast path.
+_public: list[str] = []
 
 
 _Result = TypeVar("_Result")
@@ -214,14 +262,7 @@ def _obtain(width: int, settings: Settings, notify, made_with: dict[str, str]) -
     )
     if loaded is not None:
         return Program(loaded, width, clock.seconds(), "loaded")
-    if notify is not None:
-        plural = "s" if width > 1 else ""
-        dense = ", with trajectories" if settings.samples else ""
-        notify(
-            f"compiling the impact program ({settings.solver}, rtol {settings.rtol:g}, "
-            f"{settings.separation} rule, {width} impact{plural} a call{dense}); "
-            "later runs load it from the cache"
-        )
+    _announce(notify, width, settings, "later runs load it from the cache")
     text = shipped.text(listed) if listed is not None else None
     if text is None:  # not a default program, or the shipped trace is not this process's
         clock.wait_for_jax()
@@ -230,14 +271,14 @@ def _obtain(width: int, settings: Settings, notify, made_with: dict[str, str]) -
     compiled = runtime.compile_module(text, shapes(width))
     cache.stats["compiled"] += 1
     seconds = clock.seconds()
+    canary = _outputs(compiled, width, settings)  # (the first call: a changed call path shows here)
     if cache.directory() is not None:
         try:
             cache.store(
-                entry,
-                described,
-                compiled.serialize(),
-                dict(canary=[x.tolist() for x in _outputs(compiled, width, settings)]),
+                entry, described, compiled.serialize(), dict(canary=[x.tolist() for x in canary])
             )
+        except runtime.PrivateLayerChanged:
+            raise
         except Exception as exc:  # the program is good; only keeping it failed
             warnings.warn(
                 f"could not store the compiled program in the cache ({exc}); going on without",
@@ -245,6 +286,31 @@ def _obtain(width: int, settings: Settings, notify, made_with: dict[str, str]) -
                 stacklevel=2,
             )
     return Program(compiled, width, seconds, "compiled")
+
+
+def _obtain_public(width: int, settings: Settings, notify) -> Program:
+    """The program traced and compiled by ``jax.jit`` (:mod:`dynamics.engine.public_jit`): no
+    cache, no shipped trace, JAX's default backend and options."""
+    _announce(notify, width, settings, "on JAX's public jit, which this process keeps")
+    clock = _Clock()
+    clock.wait_for_jax()
+    compiled = public_jit.compile_function(
+        impact_program.jitted(), shapes(width), settings=settings, one_kernel_if_single=False
+    )
+    cache.stats["traced"] += 1
+    cache.stats["compiled"] += 1
+    return Program(compiled, width, clock.seconds(), "compiled")
+
+
+def _announce(notify, width: int, settings: Settings, after: str) -> None:
+    """Tell ``notify`` (if any) that the program of ``width`` and ``settings`` is compiled now."""
+    if notify is not None:
+        plural = "s" if width > 1 else ""
+        dense = ", with trajectories" if settings.samples else ""
+        notify(
+            f"compiling the impact program ({settings.solver}, rtol {settings.rtol:g}, "
+            f"{settings.separation} rule, {width} impact{plural} a call{dense}); {after}"
+        )
 
 
 class _Clock:
@@ -283,6 +349,7 @@ def _check_loaded(
 
 
 def _outputs(call: runtime.Executable, width: int, settings: Settings) -> list[np.ndarray]:
+    """The program's outputs for the canary impact (:func:`canary`) in every row."""
     return call(np.tile(canary(settings), (width, 1)))
 
 

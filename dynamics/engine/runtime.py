@@ -29,7 +29,12 @@ imported; it needs JAX only to be called.
 
 The client and its executables come from ``jaxlib.xla_client``, the layer below ``jax.jit``:
 ``make_cpu_client``, ``Client.compile_and_load``, ``LoadedExecutable.execute`` and the client's
-executable serialization (which the program cache stores: XLA's own bytes, no pickle).
+executable serialization (which the program cache stores: XLA's own bytes, no pickle). This module
+is the one place where the package uses that layer, or ``jax._src``. The layer changes between
+JAX releases; wherever it is not what this module expects (a function missing, renamed or called
+differently: the AttributeError, TypeError or ImportError it raises), :class:`PrivateLayerChanged`
+is raised instead, and :mod:`dynamics.engine.executor` goes on along the public path
+(:mod:`dynamics.engine.public_jit`) with one warning that names the reason.
 """
 
 from __future__ import annotations
@@ -39,15 +44,39 @@ import importlib.util
 import os
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from importlib import metadata
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, ParamSpec, TypeVar
 
 import numpy as np
 
 OPTION = "xla_cpu_small_while_loop_byte_threshold"
 #: No practical limit: every loop of a compiled solver becomes one function.
 BYTES = 1 << 30
+
+
+class PrivateLayerChanged(RuntimeError):
+    """jaxlib's client layer (or ``jax._src``) is not what this module expects."""
+
+
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
+
+
+def _private(function: Callable[_P, _R]) -> Callable[_P, _R]:
+    """``function``, which uses jaxlib's client layer, raising :class:`PrivateLayerChanged` where
+    that layer is not the one it was written for: a missing name (AttributeError, ImportError)
+    or a changed signature (TypeError)."""
+
+    @functools.wraps(function)
+    def guarded(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        try:
+            return function(*args, **kwargs)
+        except (AttributeError, ImportError, TypeError) as exc:
+            name = getattr(function, "__qualname__", "?")
+            raise PrivateLayerChanged(f"{name}: {type(exc).__name__}: {exc}") from exc
+
+    return guarded
 
 
 @functools.cache
@@ -87,6 +116,7 @@ _making = threading.Lock()
 _made: list[Target] = []
 
 
+@_private
 def _make_target() -> Target:
     # What JAX's import sets (jax/__init__.py) before it loads jaxlib, which this process always
     # does before a program runs, set here first: jaxlib may be loaded while JAX is still being
@@ -140,6 +170,7 @@ def _plugin_installed() -> bool:
     return bool(metadata.entry_points(group="jax_plugins"))
 
 
+@_private
 def trace_context() -> dict[str, str]:
     """The options of JAX's trace context (the settings its own jit cache keys on:
     ``jax_scan3``, ``jax_default_matmul_precision``, ...) and their values (repr), as a trace of
@@ -151,6 +182,7 @@ def trace_context() -> dict[str, str]:
     return {name: repr(values[name]) for name in sorted(values) if name in config.config_states}
 
 
+@_private
 def identity() -> dict:
     """What a program compiled here depends on beyond its source: the backend, its version and
     the settings of this module (for the program cache's key)."""
@@ -169,6 +201,7 @@ class Executable(NamedTuple):
     loaded: Any  # jaxlib LoadedExecutable
     shapes: tuple[tuple[int, ...], ...]  # of its float64 arguments
 
+    @_private
     def __call__(self, *arrays: np.ndarray) -> list[np.ndarray]:
         t = target()
         from jaxlib import xla_client
@@ -187,6 +220,7 @@ class Executable(NamedTuple):
         ]
         return [np.array(out) for out in self.loaded.execute(args)]
 
+    @_private
     def serialize(self) -> bytes:
         return target().client.serialize_executable(self.loaded)
 
@@ -215,6 +249,7 @@ def lower(function, shapes: Sequence[tuple[int, ...]], **static) -> str:
     return str(lowered.compiler_ir("stablehlo"))
 
 
+@_private
 def compile_module(module: str, shapes: Sequence[tuple[int, ...]]) -> Executable:
     """A StableHLO module of float64 arguments of ``shapes`` (from :func:`lower`), compiled for
     :func:`target`; this needs jaxlib but not JAX (calling the result does)."""
@@ -223,6 +258,7 @@ def compile_module(module: str, shapes: Sequence[tuple[int, ...]]) -> Executable
     return Executable(loaded, tuple(map(tuple, shapes)))
 
 
+@_private
 def deserialize(payload: bytes, shapes: Sequence[tuple[int, ...]]) -> Executable:
     """An executable from :meth:`Executable.serialize` (trusted bytes only: loading runs code)."""
     t = target()
@@ -265,7 +301,7 @@ def _with_backend_option(options, key: str, value: str):
         options.SerializeAsString() + _field(3, _field(3, _field(500, entry)))
     )
     if f'key: "{key}"' not in str(merged.executable_build_options.debug_options):
-        raise RuntimeError(
+        raise PrivateLayerChanged(
             f"could not set the XLA backend option {key} in this jaxlib's compile options"
         )
     return merged
