@@ -1,11 +1,16 @@
 """The FMU's variables: one table that the model description (FMI 2.0 and 3.0) and the C header
-of value references (``jkr_variables.h``) are both generated from."""
+of value references (``jkr_variables.h``) are both generated from. The integer codes of the
+separation rules and damping models, and the damping models' units, come from the contact-model
+registry (dynamics.physics.contact), whose codes the C enumerations of fmu/src/jkr_model.h must
+match (tests/test_contact_models.py)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from dynamics.numerics.settings import DEFAULTS, TOLERANCE
+from dynamics.physics import contact
 
 
 @dataclass(frozen=True)
@@ -21,6 +26,20 @@ class Variable:
     @property
     def c_name(self) -> str:
         return "VR_" + self.name.upper()
+
+
+#: The FMU's separation rules and damping models, by code (the registry's entries).
+SEPARATIONS = sorted(contact.JKR.separations, key=lambda rule: rule.code)
+DAMPING = sorted(
+    (contact.lookup("damping", name) for name in contact.names("damping")), key=lambda m: m.code
+)
+
+
+def _codes(choices: Iterable[tuple[int, str, str]]) -> str:
+    """``code = name (note)`` for each of ``choices``, (code, name, note) triples."""
+    return ", ".join(
+        f"{code} = {name}" + (f" ({note})" if note else "") for code, name, note in choices
+    )
 
 
 #: Default experiment: one collision of the default pair (approach over gap0 at v0, ~62 ns contact).
@@ -93,19 +112,19 @@ VARIABLES = [
         30,
         "Integer",
         "parameter",
-        0,
+        contact.JKR.separation("alpha_s").code,
         "",
-        "separation rule: 0 = alpha_s (seed), 1 = pull_off (Fn = -Fc, LAMMPS)",
+        "separation rule: " + _codes((r.code, r.name, r.label) for r in SEPARATIONS),
     ),
     Variable(
         "damping",
         31,
         "Integer",
         "parameter",
-        0,
+        contact.lookup("damping", "none").code,
         "",
-        "normal damping in contact (LAMMPS's models): 0 = none, 1 = velocity (eta = eta_n), "
-        "2 = mass_velocity (eta = eta_n m*), 3 = viscoelastic (eta = eta_n m* a)",
+        "normal damping in contact (LAMMPS's models): "
+        + _codes((m.code, m.name, m.law and f"eta = {m.law}") for m in DAMPING),
     ),
     Variable(
         "eta_n",
@@ -114,8 +133,9 @@ VARIABLES = [
         "parameter",
         0.0,
         "",
-        "damping coefficient of the damping model, >= 0: kg/s (velocity), "
-        "1/s (mass_velocity), 1/(m s) (viscoelastic); ignored for none",
+        "damping coefficient of the damping model, >= 0: "
+        + ", ".join(f"{m.coefficient.unit} ({m.name})" for m in DAMPING if m.dissipative)
+        + "; ignored for none",
     ),
     Variable(
         "F_ext",

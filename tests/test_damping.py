@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from scipy import integrate
 
 import dynamics
-from dynamics.physics import branch, jkr
+from dynamics.physics import branch, contact, jkr
 from dynamics.physics.damping import MODELS, Damping, dimensionless_coefficient, eta_for_beta
 from dynamics.physics.scaling import impact_scales
 from dynamics.physics.validation import InputError
@@ -112,7 +112,7 @@ def test_energy_budget_closes_and_damping_lowers_restitution(silica_pair, model)
 def _first_order_work(kappa: float, v0: float, s_sep: float, model: str) -> float:
     """dW̃/dβ at β = 0: ∫ s^(2p)·|v|·dα̃ along the elastic path, v = sqrt(2(Ũ(s_max) − Ũ(s))),
     loading from contact to s_max and unloading to s_sep (scipy quad, the sqrt weight at s_max)."""
-    p = MODELS[model][0]
+    p = contact.lookup("damping", model).power
     s_max = max_compression_s(kappa, v0)
 
     def integrand(s):  # times sqrt(s_max − s), the 'alg' weight
@@ -147,8 +147,7 @@ def test_the_dimensionless_coefficient_is_lammps_eta_n_in_si(silica_pair, model)
     """beta·s^(2p) of dynamics.physics.damping equals LAMMPS's damping coefficient in SI (eta_n,
     eta_n·m*, eta_n·m*·a at the contact radius a = A·s²; Damping.coefficient) times T/m*: the
     program's damping is the one LAMMPS defines, checked against a formula written apart from it."""
-    from dynamics.physics.damping import rate
-
+    rate = contact.lookup("damping", model).rate
     p, eta = silica_pair, 3.7e13
     v = 2.0 * jkr.sticking_velocity(p)
     sc = impact_scales(p.R_eff, p.E_eff, p.m_eff, p.gamma, v)
@@ -156,7 +155,7 @@ def test_the_dimensionless_coefficient_is_lammps_eta_n_in_si(silica_pair, model)
     beta = dimensionless_coefficient(model, eta, p.m_eff, A, T)
     for s in (0.3, 1.0, 2.5):
         si = Damping(model, eta).coefficient(p.m_eff, A * s * s)  # [kg/s]
-        assert rate(s, beta, model) == pytest.approx(si * T / p.m_eff, rel=1e-14)
+        assert rate(s, beta) == pytest.approx(si * T / p.m_eff, rel=1e-14)
 
 
 def test_trajectory_energy_with_damping(silica_pair):

@@ -20,7 +20,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.validation import validate_fmu
 
-from dynamics.physics import jkr
+from dynamics.physics import contact, jkr
 from dynamics.physics.bodies import Material, Pair, Sphere, Wall
 from dynamics.simulation.impact import simulate_impact
 from fmu import build_fmu
@@ -278,7 +278,8 @@ BAD = [
     ("rtol", 12, 0.5),
     ("eta_n", 13, -1.0),
     ("eta_n", 13, float("inf")),
-    ("damping", 31, 4),
+    ("damping", 31, len(contact.names("damping"))),  # the first code past the registry's
+    ("damping", 31, -1),
 ]
 INTEGER = {v.name for v in VARIABLES if v.type == "Integer"}
 
@@ -525,7 +526,13 @@ def test_a_missing_compiler_is_a_build_error_that_says_what_to_install(tmp_path,
     assert not (tmp_path / "x.fmu").exists()
 
 
-DAMPED = {"velocity": 1, "mass_velocity": 2, "viscoelastic": 3}
+#: The FMU's code of each damped model: the registry's (tests/test_contact_models.py checks the C
+#: enumeration against them).
+DAMPED = {
+    name: contact.lookup("damping", name).code
+    for name in contact.names("damping")
+    if contact.lookup("damping", name).dissipative
+}
 
 
 @pytest.mark.parametrize("rule", [0, 1])

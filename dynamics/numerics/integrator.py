@@ -63,11 +63,14 @@ import jax
 import jax.numpy as jnp
 import optimistix
 
-from ..physics import branch, damping
+from ..physics import contact as models
 from .settings import SOLVER_NAMES, Settings
 from .status import Status
 
 SOLVERS = {name: getattr(diffrax, name) for name in SOLVER_NAMES}
+#: The normal force law integrated: the kernel of the registry's jkr entry
+#: (dynamics.physics.contact; Hertz is its kappa = 0).
+NORMAL = models.JKR.kernel
 
 
 class ContactSolution(NamedTuple):
@@ -91,19 +94,19 @@ class ContactSolution(NamedTuple):
 
 def _vector_field(tau, y, kappa):
     s, v = y[0], y[1]
-    slope = branch.approach_slope(s, kappa)
-    return _like(y, v, -branch.force(s, kappa) * slope, slope)
+    slope = NORMAL.approach_slope(s, kappa)
+    return _like(y, v, -NORMAL.force(s, kappa) * slope, slope)
 
 
-def _damped_field(tau, y, args, model: str):
-    """With normal damping (:mod:`dynamics.physics.damping`) the state is (s, v, t̃, W̃):
-    dv/dt̃ = −F̃ − c̃·v, and W̃ integrates the dissipated power c̃·v², both times
+def _damped_field(tau, y, args, model: models.DampingModel):
+    """With normal damping (``model``, an entry of :mod:`dynamics.physics.contact`) the state is
+    (s, v, t̃, W̃): dv/dt̃ = −F̃ − c̃·v, and W̃ integrates the dissipated power c̃·v², both times
     dt̃/dτ = dα̃/ds."""
     kappa, beta = args
     s, v = y[0], y[1]
-    slope = branch.approach_slope(s, kappa)
-    drag = damping.rate(s, beta, model) * v
-    return _like(y, v, (-branch.force(s, kappa) - drag) * slope, slope, drag * v * slope)
+    slope = NORMAL.approach_slope(s, kappa)
+    drag = model.rate(s, beta) * v
+    return _like(y, v, (-NORMAL.force(s, kappa) - drag) * slope, slope, drag * v * slope)
 
 
 def _damped_norm(error):
@@ -125,9 +128,10 @@ class _System(NamedTuple):
 
 
 def _system(kappa, beta, settings: Settings) -> _System:
-    if settings.damping == "none":
+    model = models.lookup("damping", settings.damping)
+    if not model.dissipative:
         return _System(_vector_field, kappa, optimistix.rms_norm)
-    return _System(partial(_damped_field, model=settings.damping), (kappa, beta), _damped_norm)
+    return _System(partial(_damped_field, model=model), (kappa, beta), _damped_norm)
 
 
 #: A damped contact can creep towards equilibrium (overdamped) and reach neither event of its
@@ -141,9 +145,9 @@ SETTLED = 1e-6
 
 def _settling(kappa, s_sep):
     """The test, on a state, that the contact has settled (see SETTLED)."""
-    u_rest = branch.potential(branch.point("zero_load", kappa), kappa)
-    binding = branch.potential(s_sep, kappa) - u_rest
-    return lambda y: 0.5 * y[1] * y[1] + branch.potential(y[0], kappa) - u_rest <= SETTLED * binding
+    u_rest = NORMAL.potential(NORMAL.point("zero_load", kappa), kappa)
+    binding = NORMAL.potential(s_sep, kappa) - u_rest
+    return lambda y: 0.5 * y[1] * y[1] + NORMAL.potential(y[0], kappa) - u_rest <= SETTLED * binding
 
 
 #: Largest solver step in tau. The state is scaled so that a contact lasts a tau of order one, so
@@ -289,7 +293,7 @@ def _locate(y_base, system: _System, residual, rate, settings: Settings, lower, 
 def state_size(damping: str) -> int:
     """The components of the contact state of a program with the damping model ``damping``:
     (s, v, t̃), and W̃ when damped (:func:`_state`)."""
-    return 3 if damping == "none" else 4
+    return 4 if models.lookup("damping", damping).dissipative else 3
 
 
 def _state(s, v, packed: bool, size: int = 3):
@@ -346,14 +350,15 @@ def contact(
 ) -> ContactSolution:
     """Integrate one contact phase: dimensionless adhesion kappa, impact speed v0 > 0 at alpha = 0,
     and the separation point s_sep of the chosen rule; with ``settings.damping``, the damping
-    coefficient beta of :func:`dynamics.physics.damping.rate`. ``packed``: the state layout (see
-    :func:`_state`; :func:`over_batch` chooses it by width). ``hidden_turns``: whether to repair a
-    separation hidden behind a turning point, by default where the rule needs it (pull_off)."""
+    coefficient beta of its rate c̃ = β·s^(2p) (dynamics.physics.contact). ``packed``: the state
+    layout (see :func:`_state`; :func:`over_batch` chooses it by width). ``hidden_turns``: whether
+    to repair a separation hidden behind a turning point, by default where the rule needs it
+    (pull_off)."""
     if hidden_turns is None:
         hidden_turns = settings.separation == "pull_off"
     system = _system(kappa, beta, settings)
-    damped = settings.damping != "none"
-    y0 = _state(branch.point("contact", kappa), v0, packed, state_size(settings.damping))
+    damped = models.lookup("damping", settings.damping).dissipative
+    y0 = _state(NORMAL.point("contact", kappa), v0, packed, state_size(settings.damping))
     force_rate = system.velocity_rate
     velocity = lambda y: y[1]
     settled = _settling(kappa, s_sep) if damped else (lambda y: jnp.zeros((), bool))
@@ -490,7 +495,7 @@ def contact_batch(
 def free_oscillation(kappa, v0, tau_end, settings: Settings):
     """Integrate a bound pair from contact formation for the fixed duration tau_end, without
     events (the pair never leaves the branch): the final state and the accepted step count."""
-    y0 = _state(branch.point("contact", kappa), v0, packed=True)  # one impact, scalars
+    y0 = _state(NORMAL.point("contact", kappa), v0, packed=True)  # one impact, scalars
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(_vector_field),
         SOLVERS[settings.solver](),

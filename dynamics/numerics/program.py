@@ -24,13 +24,16 @@ from functools import cache, partial
 
 import numpy as np
 
-from ..physics import branch, damping
+from ..physics import contact as models
 from ..physics.scaling import Scales, checked_quantities, impact_scales, normal
 from .settings import Settings
 from .status import Status
 
+#: The normal force law of the program: the kernel of the registry's jkr entry
+#: (dynamics.physics.contact; Hertz is its kappa = 0), as in dynamics.numerics.integrator.
+NORMAL = models.JKR.kernel
 #: One impact: effective radius, modulus and mass, surface energy gamma, speed, initial gap and the
-#: damping coefficient eta_n of the program's damping model (dynamics.physics.damping; unused
+#: damping coefficient eta_n of the program's damping model (dynamics.physics.contact; unused
 #: without).
 INPUTS = ("R_eff", "E_eff", "m_eff", "gamma", "v_impact", "gap", "eta_n")
 #: The ImpactResult fields that come from the program (see ImpactResult for their meaning).
@@ -70,10 +73,11 @@ def outcome(x, settings: Settings, packed: bool = False):
     R, E, m, gamma, v, gap, eta_n = (x[i] for i in range(len(INPUTS)))
     sc = impact_scales(R, E, m, gamma, v, xp=jnp)
     k, v0 = sc.kappa, v / sc.V
+    damping = models.lookup("damping", settings.damping)
     beta = 0.0
-    if settings.damping != "none":
-        beta = damping.dimensionless_coefficient(settings.damping, eta_n, m, sc.A, sc.T)
-    sol = contact(k, v0, branch.point(settings.separation, k), settings, beta, packed=packed)
+    if damping.dissipative:
+        beta = damping.beta(eta_n, m, sc.A, sc.T)
+    sol = contact(k, v0, NORMAL.point(settings.separation, k), settings, beta, packed=packed)
     separated = sol.separated
     v_rebound = jnp.where(separated, -sol.v_end * sc.V, 0.0)
     kinetic = 0.5 * m * v * v
@@ -83,13 +87,13 @@ def outcome(x, settings: Settings, packed: bool = False):
     contact_time = jnp.where(separated, sol.t_end * sc.T, jnp.inf)
     # First integral ½v² + Ũ(s) + W̃ at both event states (v = 0 at maximum compression) minus its
     # value at contact; the larger deviation is reported. W̃ (damping) is zero without damping.
-    u_contact = branch.potential(branch.point("contact", k), k)
+    u_contact = NORMAL.potential(NORMAL.point("contact", k), k)
     start = 0.5 * v0**2 + u_contact
     drifts = (  # (v_max is zero unless the pair settled while loading: integrator.SETTLED)
-        0.5 * sol.v_max**2 + branch.potential(sol.s_max, k) - start,
-        0.5 * sol.v_end**2 + branch.potential(sol.s_end, k) - start,
+        0.5 * sol.v_max**2 + NORMAL.potential(sol.s_max, k) - start,
+        0.5 * sol.v_end**2 + NORMAL.potential(sol.s_end, k) - start,
     )
-    if settings.damping != "none":
+    if damping.dissipative:
         drifts = (drifts[0] + sol.w_max, drifts[1] + sol.w_end)
     drift = sc.energy * jnp.where(jnp.abs(drifts[0]) > jnp.abs(drifts[1]), *drifts)
     # The energy budget KE_in − KE_out = W_branch + W_damping, each term from the integrated end
@@ -97,7 +101,7 @@ def outcome(x, settings: Settings, packed: bool = False):
     # the rule, 8.114–8.115; for a bound pair what it holds at its end, the turning point in
     # tension, or where a damped pair settled, with its motion's energy then: integrator.SETTLED).
     held = jnp.where(sol.settled, 0.5 * sol.v_end**2, 0.0)  # (at a turning point v_end = 0)
-    w_branch = sc.energy * (branch.potential(sol.s_end, k) - u_contact + held)
+    w_branch = sc.energy * (NORMAL.potential(sol.s_end, k) - u_contact + held)
     w_damping = sc.energy * sol.w_end
     values = dict(
         e_n=e_n,
@@ -109,10 +113,10 @@ def outcome(x, settings: Settings, packed: bool = False):
         t_max=t_contact + sol.t_max * sc.T,
         t_separation=t_contact + contact_time,
         contact_time=contact_time,
-        alpha_max=sc.alpha0 * branch.approach(sol.s_max, k),
-        force_max=sc.F0 * branch.force(sol.s_max, k),
+        alpha_max=sc.alpha0 * NORMAL.approach(sol.s_max, k),
+        force_max=sc.F0 * NORMAL.force(sol.s_max, k),
         a_max=sc.A * sol.s_max**2,
-        alpha_end=sc.alpha0 * branch.approach(sol.s_end, k),
+        alpha_end=sc.alpha0 * NORMAL.approach(sol.s_end, k),
         energy_drift=drift,
         steps=sol.steps,
         status=jnp.where(_representable(v, kinetic, sc), sol.status, int(Status.not_representable)),

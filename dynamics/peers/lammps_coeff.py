@@ -8,37 +8,33 @@ F = (4/3)E*a³/R* − 4·sqrt(π·cohesion·E*·a³), which is the seed's 8.97 w
 the *surface energy* (the work of adhesion is w = 2·cohesion; F_pulloff = 3π·cohesion·R*);
 eta_n0 is the coefficient of the damping model (:mod:`dynamics.physics.damping`).
 
-Keywords read: ``damping MODEL`` (default ``viscoelastic``, as in LAMMPS; ``tsuji`` and
-``coeff_restitution`` are refused, as LAMMPS refuses them with jkr), and ``tangential``,
-``rolling`` and ``twisting`` models, which act only on tangential or rotational relative motion
-and so are inactive in a head-on impact of non-rotating spheres. Anything else (another normal
-model, ``limit_damping``, which LAMMPS refuses with jkr, ``heat``, ``cutoff``, unknown words or
-wrong argument counts) is refused with a message that says why.
+Every model, its coefficients and their valid ranges come from the registry
+:mod:`dynamics.physics.contact`, and the line's models are composed there, with LAMMPS's
+compatibility checks (GranularModel::init), before anything runs. Keywords read: ``damping MODEL``
+(default ``viscoelastic``, as in LAMMPS; ``tsuji`` and ``coeff_restitution`` are refused, as
+LAMMPS refuses them with jkr), and ``tangential``, ``rolling`` and ``twisting`` models, which act
+only on tangential or rotational relative motion and so are inactive in a head-on impact of
+non-rotating spheres. Anything else (another normal model, ``limit_damping``, which LAMMPS refuses
+with jkr, ``heat``, ``cutoff``, unknown words, wrong argument counts or coefficients out of range)
+is refused with a message that says why.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from ..physics import contact
 from ..physics.damping import Damping
 from ..physics.validation import InputError
 
-#: Sub-models that are inactive in a head-on impact, with their number of coefficients.
-INACTIVE = {
-    "tangential": {
-        "linear_nohistory": 2,
-        "linear_history": 3,
-        "mindlin": 3,
-        "mindlin_rescale": 3,
-        "mindlin/force": 3,
-        "mindlin_rescale/force": 3,
-    },
-    "rolling": {"sds": 3},
-    "twisting": {"marshall": 0, "sds": 3},
+#: The kinds of sub-model whose models are inactive in a head-on impact (the registry's slots).
+INACTIVE_KINDS: tuple[contact.Kind, ...] = ("tangential", "rolling", "twisting")
+#: Their models, by kind and name.
+INACTIVE: dict[str, Mapping[str, contact.SubModel]] = {
+    kind: contact.REGISTRY[kind] for kind in INACTIVE_KINDS
 }
-#: The damping models LAMMPS takes with jkr (the others are refused by dynamics.physics.damping).
-DAMPING_WORDS = ("velocity", "mass_velocity", "viscoelastic", "tsuji", "coeff_restitution")
 #: Keywords refused, and why.
 REFUSED_KEYWORDS = {
     "limit_damping": "LAMMPS refuses limit_damping with a cohesive normal model such as jkr",
@@ -78,52 +74,58 @@ def parse(line: str) -> JKRCoefficients:
     words = line.split("#", 1)[0].split()
     if len(words) < 3 or words[0] != "pair_coeff":
         raise InputError(f"{line!r} is not a pair_coeff line; give {FORM}")
-    if len(words) < 4 or words[3] != "jkr":
+    if len(words) < 4 or words[3] != contact.JKR.lammps:
         got = words[3] if len(words) > 3 else "nothing"
         raise InputError(
             f"normal model {got!r} is not valid: this check is for LAMMPS's jkr "
             f"normal model ({FORM})"
         )
-    E, eta_n, nu, cohesion = _jkr_coefficients(words[4:8], line)
-    model, inactive = _keywords(words[8:], line)
-    return JKRCoefficients(line, E, eta_n, nu, cohesion, Damping(model, eta_n), inactive)
+    E, eta_n, nu, cohesion = _coefficients(contact.JKR, "jkr", words[4:8], line)
+    models, inactive = _keywords(words[8:], line)
+    composed = contact.compose(contact.JKR.name, **models)  # LAMMPS's set-up checks
+    damping = Damping(composed.damping.name, eta_n)
+    return JKRCoefficients(line, E, eta_n, nu, cohesion, damping, inactive)
 
 
-def _jkr_coefficients(words: list[str], line: str) -> list[float]:
-    E, eta_n, nu, cohesion = _numbers(words, ("E", "eta_n", "nu", "cohesion"), line)
-    if not E > 0.0:
-        raise InputError(f"jkr E = {E!r} is not valid; valid range: finite and > 0 (Pa)")
-    if not -1.0 < nu <= 0.5:
-        raise InputError(f"jkr nu = {nu!r} is not valid; valid range: (-1, 0.5]")
-    if not cohesion >= 0.0:
-        raise InputError(
-            f"jkr cohesion = {cohesion!r} is not valid; valid range: finite and >= 0 (J/m^2)"
-        )
-    return [E, eta_n, nu, cohesion]
+def _coefficients(model: contact.SubModel, label: str, words: list[str], line: str) -> list[float]:
+    """The coefficients of ``model`` that ``words`` begin with, each checked against its range
+    (NULL, where the model takes it, as NaN); errors name them ``LABEL NAME``."""
+    names = [f"{label} {p.lammps}" for p in model.parameters]
+    null = [p.null for p in model.parameters]
+    numbers = _numbers(words, names, line, null)
+    return [
+        x if math.isnan(x) else p.check(x, name)
+        for p, x, name in zip(model.parameters, numbers, names)
+    ]
 
 
-def _keywords(rest: list[str], line: str) -> tuple[str, tuple[str, ...]]:
-    """The damping model (LAMMPS's default: viscoelastic) and the inactive sub-models given."""
-    model, inactive, rest = "viscoelastic", [], list(rest)
+def _keywords(rest: list[str], line: str) -> tuple[dict[str, str], tuple[str, ...]]:
+    """The sub-models named, by kind (the damping model defaults to LAMMPS's, viscoelastic), and
+    the words of the inactive ones."""
+    models = dict(contact.LAMMPS_DEFAULTS)
+    inactive: list[str] = []
+    rest = list(rest)
     while rest:
         word = rest.pop(0)
         given = rest[0] if rest else "nothing"
         if word == "damping":
-            if given not in DAMPING_WORDS:
+            known = contact.lammps_names("damping")
+            if given not in known:
                 raise InputError(
-                    f"damping {given!r} is not valid; LAMMPS's damping models: "
-                    f"{', '.join(DAMPING_WORDS)}"
+                    f"damping {given!r} is not valid; LAMMPS's damping models: {', '.join(known)}"
                 )
-            model = rest.pop(0)
+            models["damping"] = rest.pop(0)
         elif word in INACTIVE:
-            if given not in INACTIVE[word]:
+            slot = INACTIVE[word]
+            if given not in slot:
                 raise InputError(
                     f"{word} model {given!r} is not valid here; models inactive in a "
-                    f"head-on impact: {', '.join(INACTIVE[word])}"
+                    f"head-on impact: {', '.join(slot)}"
                 )
-            count = INACTIVE[word][rest.pop(0)]
-            names = [f"{word} {given} coefficient {i + 1}" for i in range(count)]
-            _numbers(rest[:count], names, line, allow_null=True)
+            entry = slot[rest.pop(0)]
+            count = len(entry.parameters)
+            _coefficients(entry, f"{word} {given}", rest[:count], line)
+            models[word] = given
             inactive.append(" ".join([word, given] + rest[:count]))
             del rest[:count]
         elif word in REFUSED_KEYWORDS:
@@ -133,18 +135,19 @@ def _keywords(rest: list[str], line: str) -> tuple[str, tuple[str, ...]]:
                 f"{word!r} is not valid in this pair_coeff line: expected damping, "
                 "tangential, rolling or twisting"
             )
-    return model, tuple(inactive)
+    return models, tuple(inactive)
 
 
-def _numbers(words: list[str], names, line: str, allow_null: bool = False) -> list[float]:
-    """``words`` as floats (finite; NULL as NaN where ``allow_null``), one for each of ``names``."""
+def _numbers(words: list[str], names, line: str, null: list[bool] | None = None) -> list[float]:
+    """``words`` as floats (finite; NULL as NaN where ``null`` says so), one for each of
+    ``names``."""
     if len(words) < len(names):
         raise InputError(
             f"{line!r}: expected {len(names)} numbers ({', '.join(names)}), got {len(words)}"
         )
     out = []
-    for word, name in zip(words, names):
-        if allow_null and word == "NULL":
+    for i, (word, name) in enumerate(zip(words, names)):
+        if null is not None and null[i] and word == "NULL":
             out.append(math.nan)
             continue
         try:

@@ -50,7 +50,7 @@ from functools import cache
 from importlib import metadata
 from typing import Any
 
-from ..physics import jkr
+from ..physics import contact, jkr
 from ..physics import validation as check
 from ..physics.bodies import Pair, Sphere
 from ..physics.damping import Damping
@@ -115,11 +115,12 @@ def coefficient_lines(pair: Pair, damping: Damping | None = None) -> list[str]:
     """The pair_coeff lines of the two spheres' atom types, each its own material (LAMMPS mixes
     types 1-2), with ``damping`` (none: model velocity with coefficient 0, no dissipation)."""
     d = damping or Damping()
-    model = "velocity" if d.model == "none" else d.model
+    # LAMMPS needs a damping model: no damping is velocity damping with a zero coefficient
+    words = d.entry.lammps or contact.lookup("damping", "velocity").lammps
     # jkr coefficients: E, damping, Poisson's ratio, cohesion (= the seed's gamma)
     return [
         f"pair_coeff {i} {i} jkr {b.material.E!r} {d.eta_n!r} {b.material.nu!r} {pair.gamma!r} "
-        f"damping {model} tangential linear_nohistory 0.0 0.0"
+        f"{words} tangential linear_nohistory 0.0 0.0"
         for i, b in enumerate(_spheres(pair), start=1)
     ]
 

@@ -4,12 +4,12 @@ Conventions (see docs/physics.md): SI units; ``gamma`` is the seed's surface ene
 pull-off force is ``Fc = 3·pi·gamma·R*`` (8.106), the work of adhesion being ``w = 2·gamma``; the
 approach ``alpha`` is positive in compression and ``Fn`` positive when repulsive. Every constant
 below is derived from the force law (8.97) and approach (8.102) through
-:mod:`dynamics.physics.branch`, not copied from the printed text; ``docs/physics.md`` lists which
-printed constants hold.
+:mod:`dynamics.physics.branch` (the kernel of the jkr entry of :mod:`dynamics.physics.contact`),
+not copied from the printed text; ``docs/physics.md`` lists which printed constants hold.
 
-Separation rules: ``"alpha_s"`` (the seed, after Thornton & Ning 1998) breaks contact at the end
-of the stable branch, alpha = alpha_s, a = a_s; ``"pull_off"`` (LAMMPS ``pair_style granular``
-``jkr``) breaks it where Fn = -Fc, a = a_c.
+Separation rules (the jkr entry's): ``"alpha_s"`` (the seed, after Thornton & Ning 1998) breaks
+contact at the end of the stable branch, alpha = alpha_s, a = a_s; ``"pull_off"`` (LAMMPS
+``pair_style granular`` ``jkr``) breaks it where Fn = -Fc, a = a_c.
 """
 
 from __future__ import annotations
@@ -27,17 +27,18 @@ import numpy.typing as npt
 from . import branch
 from . import validation as check
 from .bodies import Pair
+from .contact import JKR
 from .results import ImpactOutcomes
 from .scaling import impact_scales, jkr_length, representable, speed_range
 
-#: Separation rules; each is also the name of its point in
-#: :data:`dynamics.physics.branch.CUBE_RATIO`.
-SEPARATION_RULES = ("alpha_s", "pull_off")
+#: Separation rules, the jkr entry's (dynamics.physics.contact); each is also the name of its
+#: point in :data:`dynamics.physics.branch.CUBE_RATIO`.
+SEPARATION_RULES = tuple(rule.name for rule in JKR.separations)
 
 
 def separation_rule(value: str) -> str:
     """Validate a separation rule name."""
-    return check.choice("separation", value, SEPARATION_RULES)
+    return JKR.separation(value).name
 
 
 # --- the force law and the approach, dimensional -------------------------------------------
