@@ -1,11 +1,14 @@
 """Streamed sweeps (dynamics.app.sweep): chunked columnar output with units, the summary, resuming
-after an interruption or a SIGKILL with the same bytes, and flat memory."""
+after an interruption or a SIGKILL with the same bytes (a kill while the chunk store is removed
+included), a chunk taken as finished only whole, one run at a time into an output, and flat
+memory."""
 
 import json
 import os
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 from dataclasses import fields, replace
 from pathlib import Path
@@ -14,7 +17,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from dynamics.app import columns, sweep
+from dynamics.app import chunks, columns, sweep
 from dynamics.app.scene import SceneError, parse_scene, solve_options
 from dynamics.app.speeds import Speeds
 from dynamics.physics import jkr
@@ -106,6 +109,7 @@ def test_streamed_outcomes_are_the_closed_form_of_every_speed_with_units(tmp_pat
     )  # the chunk store goes once the output is in place
 
 
+@pytest.mark.slow
 def test_streamed_integration_matches_the_batch_and_stores_uniform_trajectories(tmp_path):
     from dynamics.simulation.impact import simulate_impacts
 
@@ -222,6 +226,120 @@ def test_a_damaged_finished_chunk_is_computed_again(tmp_path, monkeypatch):
     sweep.run_sweep(s, tmp_path / "out", progress=False)
     assert calls == [1, 2]
     assert _files(tmp_path / "out") == _files(reference)
+
+
+def test_a_chunk_with_a_table_missing_is_not_finished(tmp_path):
+    """Only a chunk folder holding every table of its sweep, each readable, is finished: one with a
+    table missing (what a kill while a store was removed left) is set aside and computed again."""
+    store = chunks.ChunkStore(tmp_path / "store", "key", ("outcomes", "simulation"))
+    tables = {name: {"v_impact": np.arange(3.0)} for name in ("outcomes", "simulation")}
+    store.put(0, tables)
+    store.put(1, tables)
+    assert store.has(0) and store.has(1)
+    (store.path(1) / "simulation.parquet").unlink()
+    assert not store.has(1) and not store.path(1).exists()
+    assert store.has(0)  # the other chunk is kept
+    assert sorted(p.name for p in (tmp_path / "store").iterdir()) == [store.path(0).name]
+    store.put(1, tables)
+    assert store.has(1)
+
+
+def test_a_rerun_recomputes_a_chunk_whose_files_a_kill_removed(tmp_path, monkeypatch):
+    """A chunk folder left empty (a kill while the store was removed, an earlier version's way)
+    is computed again, and the output is the same (it used to fail: FileNotFoundError)."""
+    s = scene(num=5000, chunk=1000)
+    reference = tmp_path / "reference"
+    sweep.run_sweep(s, reference, progress=False)
+    compute = sweep.compute_chunk
+    calls = []
+
+    def interrupted(scene, index, size):
+        if index == 3:
+            raise KeyboardInterrupt
+        calls.append(index)
+        return compute(scene, index, size)
+
+    monkeypatch.setattr(sweep, "compute_chunk", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        sweep.run_sweep(s, tmp_path / "out", progress=False)
+    emptied = next(next(tmp_path.glob(".out.sweep-*")).glob("chunk-0000001-*"))
+    (emptied / "outcomes.parquet").unlink()
+    calls.clear()
+    monkeypatch.setattr(
+        sweep,
+        "compute_chunk",
+        lambda scene, index, size: (calls.append(index), compute(scene, index, size))[1],
+    )
+    sweep.run_sweep(s, tmp_path / "out", progress=False)
+    assert calls == [1, 3, 4]
+    assert _files(tmp_path / "out") == _files(reference)
+
+
+KILLED_IN_REMOVAL = textwrap.dedent("""
+    import os, signal, sys
+    from dynamics.app import chunks, sweep
+    from dynamics.app.scene import parse_scene
+
+    def die(*args):
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    def remove_one_file_then_die(path):
+        next(p for p in sorted(path.rglob("*.parquet"))).unlink()
+        die()
+
+    if sys.argv[2] == "before":
+        chunks.ChunkStore.remove = die
+    else:
+        chunks.remove_tree = remove_one_file_then_die
+    sweep.run_sweep(parse_scene(open(sys.argv[1]).read()), sys.argv[3], progress=False)
+""")
+
+
+@pytest.mark.parametrize("when", ["before", "while"])
+def test_a_kill_before_or_while_the_store_is_removed_leaves_nothing_a_rerun_trips_on(
+    tmp_path, when
+):
+    text = SWEEP.format(num=4000, chunk=1000, requests='["outcomes"]')
+    (tmp_path / "s.toml").write_text(text)
+    reference = tmp_path / "reference"
+    sweep.run_sweep(parse_scene(text), reference, progress=False)
+    out = tmp_path / "out"
+    killed = subprocess.run(
+        [sys.executable, "-c", KILLED_IN_REMOVAL, str(tmp_path / "s.toml"), when, str(out)],
+        env=dict(os.environ, PYTHONPATH=str(ROOT)),
+        timeout=300,
+    )
+    assert killed.returncode == -signal.SIGKILL
+    assert _files(out) == _files(reference)  # the output was in place before the store went
+    stores = sorted(p.name for p in tmp_path.glob(".out.sweep-*"))
+    assert len(stores) == 1 and (chunks.REMOVED in stores[0]) == (when == "while")
+    run = sweep.run_sweep(parse_scene(text), out, progress=False)
+    assert run.computed == (0 if when == "before" else 4)  # a whole store is used again
+    assert _files(out) == _files(reference)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "reference", "s.toml"]
+
+
+@pytest.mark.slow
+def test_two_runs_of_one_scene_into_one_output_at_once(tmp_path):
+    """The second of two runs started together into one --out is refused at once with a message
+    and exit code 2 (the first holds the output's claim); the first is not disturbed: its files
+    are those of a run alone."""
+    text = SWEEP.format(num=10**6, chunk=2000, requests='["outcomes"]') + "table = false\n"
+    (tmp_path / "s.toml").write_text(text)
+    alone = _cli("run", "s.toml", "--out", "alone", "-q", cwd=tmp_path)
+    assert alone.wait(timeout=600) == 0, alone.stderr.read()
+    first = _cli("run", "s.toml", "--out", "out", "-q", cwd=tmp_path)
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and len(list(tmp_path.glob(".out.sweep-*/chunk-*"))) < 3:
+        time.sleep(0.02)
+    second = _cli("run", "s.toml", "--out", "out", "-q", cwd=tmp_path)
+    _, refusal = second.communicate(timeout=300)
+    assert first.poll() is None  # the first was still running when the second was refused
+    assert second.returncode == 2, refusal
+    assert b"is being written by another jkr-impact run right now" in refusal
+    assert f"(process {first.pid};".encode() in refusal and b"Traceback" not in refusal
+    assert first.wait(timeout=600) == 0, first.stderr.read()
+    assert _files(tmp_path / "out") == _files(tmp_path / "alone")
 
 
 def test_a_changed_scene_does_not_reuse_another_scene_s_chunks():

@@ -130,6 +130,7 @@ def run_scene(
     started earlier (the CLI starts them before it loads the scene), which draw the figures if the
     run writes them; they are closed when the run ends, used or not. Without any, a run that writes
     figures starts its own (:func:`dynamics.app.painter.start`)."""
+    folder: OutputFolder | None = None
     try:
         if sweep.streamed(scene):  # draws its figures itself, at the end: not needed
             painter.close_all(painters)
@@ -142,7 +143,12 @@ def run_scene(
             painters = painter.start()
         return _run(scene, folder, progress, client, painters)
     finally:
-        painter.close_all(painters)
+        try:  # the painters first: one may still be writing into the staging folder
+            painter.close_all(painters)
+        finally:  # (even if a second Ctrl-C comes while the painters are ended) the staging
+            # folder, and the claim of out_dir, go whatever failed after the folder was made
+            if folder is not None:
+                folder.discard()
 
 
 def _run(
@@ -153,19 +159,13 @@ def _run(
     painters: Sequence[Painter],
 ) -> SceneRun:
     phases = _Phases(scene, folder is not None, progress)
-    try:
-        run = _compute(scene, progress, phases, client)
-        if folder is not None:
-            phases.next("writing the results")
-            _write_files(run, folder, painters)
-            folder.commit()
-        phases.close()
-    finally:
-        try:  # the painters first: one may still be writing into the staging folder
-            painter.close_all(painters)
-        finally:  # (even if a second Ctrl-C comes while the painters are ended)
-            if folder is not None:
-                folder.discard()
+    run = _compute(scene, progress, phases, client)
+    if folder is not None:
+        phases.next("writing the results")
+        _write_files(run, folder, painters)
+        painter.close_all(painters)  # every figure is drawn: none is writing into the staging
+        folder.commit()
+    phases.close()
     return run
 
 

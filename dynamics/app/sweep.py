@@ -9,22 +9,24 @@ quadrature where the scene asks for them) and kept as its own files in the **chu
 (:mod:`dynamics.app.chunks`), a folder beside the output, under a name that is its content key: the
 scene's computing fields, the chunk index and size, and the code (every module of the package and
 the libraries' versions). A chunk in the store is finished (it is written under a temporary name
-and renamed), and it is never computed again: a run killed part-way and started again with the
-same scene and output computes only the missing chunks.
+and renamed, and is taken as finished only while every table it should hold reads back), and it is
+never computed again: a run killed part-way and started again with the same scene and output
+computes only the missing chunks. One run at a time uses an output and its store: a run claims
+its output folder before any work (:class:`dynamics.app.output.OutputFolder`), and a second run
+into it, of the same scene or another, is refused with a message while the first runs.
 
 When every chunk is there, the outputs are assembled from the store, in chunk order, into the
 staging folder of :class:`dynamics.app.output.OutputFolder`, which is then swapped in: the output is
 complete or absent (or the earlier run), and an interrupted run leaves its chunks for the next. The
 files do not depend on which run, process or worker computed a chunk: an interrupted and resumed
 sweep gives the same bytes as an uninterrupted one. The store is removed once its output is in
-place.
+place, before the claim ends (set aside in one rename, then emptied: safe against a kill).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import shutil
 import tempfile
 import time
 from collections.abc import Iterable, Iterator
@@ -40,8 +42,8 @@ from ..physics import jkr
 from ..physics.results import BATCH_LEVEL, TRAJECTORY_FIELDS, ImpactResult
 from ..simulation.impact import simulate_impacts
 from . import columns, figures, report
-from .chunks import ChunkStore, store_folder
-from .output import OutputFolder
+from .chunks import ChunkStore, remove_abandoned, store_folder
+from .output import OutputFolder, remove_tree
 from .records import finite_or_none, scene_json
 from .scene import Scene, solve_options
 from .sweep_summary import Picks, Summary
@@ -243,20 +245,20 @@ def run_sweep(
     in a temporary folder for the run and only the summary is returned."""
     # speeds the pair cannot represent are refused before any work, as in a short scene
     jkr.impact_speeds(scene.pair, scene.speeds.extremes())
-    folder = OutputFolder(out_dir) if out_dir is not None else None
-    size = chunk_size(scene)
-    key = scene_key(scene, size)
-    temporary: Path | None
-    if folder is not None:
-        temporary = None
-        chunk_folder = store_folder(folder.path, key)
-    else:
-        temporary = Path(tempfile.mkdtemp(prefix="jkr-impact-sweep-"))
-        chunk_folder = temporary / "chunks"
-    store = ChunkStore(chunk_folder, key)
-    count = -(-scene.speeds.size // size)
-    run = SweepRun(scene, jkr.jkr_constants(scene.pair), count, size, 0)
+    folder = OutputFolder(out_dir) if out_dir is not None else None  # claims out_dir
+    temporary: Path | None = None
     try:
+        size = chunk_size(scene)
+        key = scene_key(scene, size)
+        if folder is not None:
+            remove_abandoned(folder.path)
+            chunk_folder = store_folder(folder.path, key)
+        else:
+            temporary = Path(tempfile.mkdtemp(prefix="jkr-impact-sweep-"))
+            chunk_folder = temporary / "chunks"
+        store = ChunkStore(chunk_folder, key, tables_of(scene))
+        count = -(-scene.speeds.size // size)
+        run = SweepRun(scene, jkr.jkr_constants(scene.pair), count, size, 0)
         start = time.perf_counter()
         run.computed = _fill(store, scene, size, count, progress, client, run.timing)
         run.timing["chunks"] = time.perf_counter() - start
@@ -268,12 +270,12 @@ def run_sweep(
         run.timing["writing"] = time.perf_counter() - start
         if folder is not None:
             folder.commit()
-            store.remove()
+            store.remove()  # still under the claim of out_dir: no other run is using the store
     finally:
         if folder is not None:
             folder.discard()
         if temporary is not None:
-            shutil.rmtree(temporary, ignore_errors=True)
+            remove_tree(temporary)
     return run
 
 
