@@ -133,6 +133,7 @@ def test_a_damaged_entry_is_rebuilt(silica_pair, store, how):
     assert run(silica_pair).timing["programs"] == ["loaded"]
 
 
+@pytest.mark.slow
 def test_an_entry_under_another_key_is_refused(silica_pair, store):
     """A pull_off program renamed to the alpha_s program's key runs as neither."""
     reference = uncached(silica_pair)
@@ -145,6 +146,7 @@ def test_an_entry_under_another_key_is_refused(silica_pair, store):
     assert same(run(silica_pair), reference)
 
 
+@pytest.mark.slow
 def test_a_forged_header_is_caught_by_the_canary(silica_pair, store):
     """A pull_off payload given the alpha_s entry's key, description and a matching hash: the canary
     impact it must reproduce gives it away."""

@@ -69,6 +69,7 @@ def test_damping_must_be_a_damping(silica_pair):
         simulate_impact(silica_pair, 0.1, damping="velocity")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule", jkr.SEPARATION_RULES)
 @pytest.mark.parametrize("model", DAMPED)
 def test_zero_damping_is_the_elastic_impact(silica_pair, model, rule):
@@ -94,6 +95,7 @@ def test_zero_damping_is_the_elastic_impact(silica_pair, model, rule):
     assert np.all(damped.W_damping == 0.0) and np.all(elastic.W_damping == 0.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", DAMPED)
 def test_energy_budget_closes_and_damping_lowers_restitution(silica_pair, model):
     v = 3.0 * jkr.sticking_velocity(silica_pair)
@@ -127,6 +129,7 @@ def _first_order_work(kappa: float, v0: float, s_sep: float, model: str) -> floa
     return leg(branch.point("contact", kappa)) + leg(s_sep)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule", jkr.SEPARATION_RULES)
 @pytest.mark.parametrize("model", DAMPED)
 def test_weak_damping_dissipates_the_first_order_work(silica_pair, model, rule):
@@ -158,6 +161,7 @@ def test_the_dimensionless_coefficient_is_lammps_eta_n_in_si(silica_pair, model)
         assert rate(s, beta) == pytest.approx(si * T / p.m_eff, rel=1e-14)
 
 
+@pytest.mark.slow
 def test_trajectory_energy_with_damping(silica_pair):
     v = 2.0 * jkr.sticking_velocity(silica_pair)
     model = "viscoelastic"
@@ -167,6 +171,7 @@ def test_trajectory_energy_with_damping(silica_pair):
     assert np.all(np.diff(tr.dissipated) >= -1e-12 * r.kinetic_energy)  # it only grows
 
 
+@pytest.mark.slow
 def test_stuck_pair_budget(silica_pair):
     v = 0.7 * jkr.sticking_velocity(silica_pair)
     r = simulate_impact(silica_pair, v, damping=damped(silica_pair, v, "velocity", 0.1))
@@ -223,6 +228,7 @@ def test_energy_budget_over_random_impacts_damped_to_past_critical(
     assert r.W_damping >= 0.0 and np.isfinite(r.W_branch)
 
 
+@pytest.mark.slow
 def test_sticking_velocity_without_damping_is_the_closed_form(silica_pair):
     from dynamics.simulation.sticking import damped_sticking_velocity as sticking_velocity
 
@@ -234,6 +240,7 @@ def test_sticking_velocity_without_damping_is_the_closed_form(silica_pair):
         assert searched == pytest.approx(elastic, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_sticking_velocity_with_damping_separates_sticking_from_rebound(silica_pair):
     from dynamics.simulation.sticking import damped_sticking_velocity as sticking_velocity
 
@@ -248,6 +255,7 @@ def test_sticking_velocity_with_damping_separates_sticking_from_rebound(silica_p
     assert v_s0 < found[0] < found[1]
 
 
+@pytest.mark.slow
 def test_scene_with_damping(tmp_path):
     from dynamics.app.runner import run_scene
     from dynamics.app.scene import SceneError, default_scene_text, parse_scene
@@ -268,6 +276,7 @@ def test_scene_with_damping(tmp_path):
         parse_scene(text.replace("eta_n = 1e13", "eta_n = -1.0"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule", jkr.SEPARATION_RULES)
 @pytest.mark.parametrize("model", DAMPED)
 def test_an_overdamped_contact_settles_bound_at_equilibrium(silica_pair, model, rule):
@@ -298,6 +307,7 @@ def test_an_overdamped_contact_settles_bound_at_equilibrium(silica_pair, model, 
         assert 0.0 <= held <= SETTLED * binding * r.Ws * (1.0 + 1e-6)
 
 
+@pytest.mark.slow
 def test_a_contact_too_overdamped_for_max_steps_is_an_error_that_names_overdamping(silica_pair):
     """Far past critical the explicit solver's steps are bounded by the damping rate, and the
     creep to equilibrium takes more than max_steps: the error names overdamping."""
@@ -308,6 +318,7 @@ def test_a_contact_too_overdamped_for_max_steps_is_an_error_that_names_overdampi
         simulate_impact(silica_pair, v, damping=damped(silica_pair, v, "velocity", 100.0))
 
 
+@pytest.mark.slow
 def test_the_public_sticking_velocity_takes_damping(silica_pair):
     """dynamics.sticking_velocity(pair, damping=...) is the damped root search; without damping,
     the closed form, and solver options alone are refused (they mean nothing there)."""

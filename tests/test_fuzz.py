@@ -117,6 +117,7 @@ def test_wrong_objects_are_refused_with_input_error(call):
         call()
 
 
+@pytest.mark.slow
 @given(
     radius=POSITIVE,
     E=POSITIVE,
@@ -161,6 +162,7 @@ CURVES = [
 ]
 
 
+@pytest.mark.slow
 @given(x=VALUE)
 def test_the_other_public_functions_return_finite_numbers_or_refuse(x):
     for name, call in CURVES:

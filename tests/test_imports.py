@@ -80,6 +80,7 @@ def test_the_package_and_its_closed_form_import_no_jax(tmp_path):
     assert heavy_modules(code, tmp_path) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("x64", [False, True])
 def test_a_simulation_leaves_the_host_process_as_it_was(tmp_path, x64):
     """Importing dynamics and running impacts (one, a batch and a trajectory) changes no JAX

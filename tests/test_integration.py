@@ -35,6 +35,7 @@ def _pairs_over_the_documented_range():
     return pairs
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule", RULES)
 def test_accuracy_over_the_documented_range(rule):
     """|e_n − closed form| ≤ 1e-9 and |ΔE − Ws| ≤ 1e-9·KE at the default (accurate) setting."""
@@ -55,6 +56,7 @@ def test_accuracy_over_the_documented_range(rule):
     assert np.allclose(r.Ws, [jkr.work_of_separation(p, rule) for p in pairs], rtol=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule", RULES)
 def test_separation_happens_at_the_rule_s_point(silica_pair, rule):
     c = jkr.jkr_constants(silica_pair)
@@ -63,6 +65,7 @@ def test_separation_happens_at_the_rule_s_point(silica_pair, rule):
     assert r.alpha_end == pytest.approx(expected, rel=1e-10)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule", RULES)
 def test_sticking_just_below_and_rebound_just_above_v_stick(silica_pair, rule):
     vs = jkr.sticking_velocity(silica_pair, rule)
@@ -80,6 +83,7 @@ def test_sticking_just_below_and_rebound_just_above_v_stick(silica_pair, rule):
     assert np.all(np.abs(r.energy_drift) <= 1e-10 * r.kinetic_energy)
 
 
+@pytest.mark.slow
 def test_error_shrinks_steadily_as_tolerances_tighten(silica_pair):
     v = jkr.sticking_velocity(silica_pair) * np.array([1.01, 2.0, 30.0])
     errors = []
@@ -90,6 +94,7 @@ def test_error_shrinks_steadily_as_tolerances_tighten(silica_pair):
     assert errors[-1] < 1e-4 * errors[0]
 
 
+@pytest.mark.slow
 def test_contact_time_matches_quadrature(silica_pair, wall_pair):
     for pair, rule in ((silica_pair, "alpha_s"), (wall_pair, "pull_off")):
         v = jkr.sticking_velocity(pair, rule) * np.array([1.001, 1.3, 10.0, 1e3])
@@ -184,6 +189,7 @@ def test_no_nan_anywhere_in_a_result(silica_pair):
             assert not np.any(np.isnan(np.asarray(value, dtype=float))), name
 
 
+@pytest.mark.slow
 def test_solver_failure_is_raised_not_returned(silica_pair):
     with pytest.raises(IntegrationError, match="max_steps"):
         simulate_impact(silica_pair, 0.05, max_steps=16, rtol=1e-14, atol=1e-14)
@@ -209,6 +215,7 @@ def test_bad_arguments_are_rejected_before_any_work(silica_pair, kwargs, field):
         simulate_impact(silica_pair, **kwargs)
 
 
+@pytest.mark.slow
 def test_batch_fields_are_arrays_of_their_own(silica_pair):
     """Each float field of a batch result is a contiguous, writable array (not a view into the
     compiled program's rows), for one chunk and for several."""
@@ -303,6 +310,7 @@ def check_layouts(args):
         assert_same(contact_batch(*one, base), jax.jit(jax.vmap(batched))(*one))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule", ["alpha_s", "pull_off"])
 def test_events_are_located_to_rounding_even_at_loose_tolerance(silica_pair, rule):
     """At rtol 1e-4 the event searches converge in their wide brackets, so the energy error of slow,
@@ -316,6 +324,7 @@ def test_events_are_located_to_rounding_even_at_loose_tolerance(silica_pair, rul
     assert np.max(np.abs(r.energy_drift) / kinetic) < 1e-2
 
 
+@pytest.mark.slow
 def test_an_event_the_step_back_misses_is_an_error_not_a_result(silica_pair):
     """At rtol 1e-3 one long RK step back from the unloading's step end lands on the same side of
     the turning point; the bracket's end is not returned as the event (its energy error was ~1e3
@@ -330,6 +339,7 @@ def test_an_event_the_step_back_misses_is_an_error_not_a_result(silica_pair):
         )
 
 
+@pytest.mark.slow
 def test_a_result_that_lost_the_energy_balance_is_an_error_not_a_result(silica_pair):
     """Dopri5 at rtol 1e-3 on slow impacts (v < v_s, which must stick) loses the energy balance
     (some came out as rebounds with energy errors up to 1e42 impact energies): a result whose energy

@@ -29,6 +29,7 @@ def pairs(draw):
     return Pair(first, second, gamma=draw(log_uniform(1e-3, 10.0)))
 
 
+@pytest.mark.slow
 @given(
     pairs(),
     st.lists(log_uniform(1e-2, 1e3), min_size=4, max_size=4),
@@ -41,6 +42,7 @@ def test_energy_is_conserved_along_the_contact_branch(pair, ratios, rule):
     assert np.all(np.abs(r.energy_drift) <= 1e-10 * scale)
 
 
+@pytest.mark.slow
 @given(pairs(), log_uniform(0.1, 1e3), st.sampled_from(jkr.SEPARATION_RULES))
 def test_swapping_the_bodies_changes_nothing(pair, ratio, rule):
     v = ratio * jkr.sticking_velocity(pair, rule)
@@ -50,6 +52,7 @@ def test_swapping_the_bodies_changes_nothing(pair, ratio, rule):
             assert values[0] == values[1], name
 
 
+@pytest.mark.slow
 @given(
     pairs(),
     log_uniform(1.0001, 10.0),

@@ -77,6 +77,7 @@ def test_cli_default_run_prints_the_table_and_writes_figures(tmp_path, capsys):
     assert units["e_n"] == "1" and units["contact_time"] == "s" and units["energy_loss"] == "J"
 
 
+@pytest.mark.slow
 def test_cli_scene_run_with_json(tmp_path, capsys):
     scene = tmp_path / "wall.toml"
     scene.write_text(WALL_SCENE)

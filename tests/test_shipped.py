@@ -68,6 +68,7 @@ def test_the_index_lists_every_shipped_file_and_nothing_else():
     assert listed == sorted(p.name for p in shipped.FOLDER.glob("*.mlir.z"))
 
 
+@pytest.mark.slow
 def test_a_trace_of_other_sources_is_not_used(monkeypatch):
     """An edit of a traced module changes the key: the shipped trace is then not found, and the
     program is traced."""

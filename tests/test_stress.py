@@ -57,6 +57,7 @@ def check(pairs, ratios, rule):
     return res
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule", jkr.SEPARATION_RULES)
 def test_the_corners_of_the_parameter_space(rule):
     """R 1 nm..1 m, E 0.1 MPa..1 TPa, gamma 0 and 1e-6..100 J/m², rho 10..2e4, v/v_s 1e-3..1e6."""
@@ -79,6 +80,7 @@ def test_the_corners_of_the_parameter_space(rule):
     check(pairs, ratios, rule)
 
 
+@pytest.mark.slow
 @given(
     R=log_uniform(1e-9, 1.0),
     E=log_uniform(1e5, 1e12),
