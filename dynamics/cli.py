@@ -26,10 +26,12 @@ import json
 import logging
 import os
 import sys
+from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
 if TYPE_CHECKING:
+    from .app.failures import Failures
     from .app.painter import Painter
 
 DEFAULT_OUT = "jkr-impact-output"
@@ -163,8 +165,6 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "show-default":  # a file of the package: nothing to import
-        from importlib import resources
-
         print(
             resources.files("dynamics.app")
             .joinpath("scenes/default.toml")
@@ -267,7 +267,17 @@ def _main(args: argparse.Namespace, painters: list[Painter]) -> int:
         if client is not None:
             client.close()
     print(json.dumps(run.as_json(), indent=1) if args.json else run.text())
-    return 0
+    return _failed_status(run.failures)
+
+
+def _failed_status(failures: Failures | None) -> int:
+    """The exit status of a scene run that wrote its outputs: 0, also where some impacts failed
+    (the outputs are complete and say which and why), but 1 where every impact failed, with the
+    summary's message on stderr: such a run has no result at all."""
+    if failures is None or not failures.all_failed:
+        return 0
+    print(f"jkr-impact: error: {failures.text()}", file=sys.stderr)
+    return 1
 
 
 def command() -> NoReturn:

@@ -39,22 +39,20 @@ def wall_pair() -> Pair:
     return Pair(Sphere(5e-6, SILICA), Wall(STEEL), gamma=0.03)
 
 
-def _quick_tier(config: pytest.Config) -> bool:
-    """Whether this run is the quick tier, ``pytest -m "not slow"``."""
-    return "not slow" in (config.getoption("markexpr") or "")
-
-
-#: Set (to a file) to list every quick-tier test that traces a program, each with a cold cache and
-#: an empty memory of programs, instead of failing them: how the tiers were sorted.
+#: Set (to a file) to list every test not marked slow that traces a program, each run with a cold
+#: cache and an empty memory of programs, instead of failing them: how the tiers were sorted
+#: (``JKR_IMPACT_TIER_REPORT=FILE pytest -m "not slow"``).
 TIER_REPORT = os.environ.get("JKR_IMPACT_TIER_REPORT")
 
 
 @pytest.fixture(autouse=True)
 def _the_quick_tier_traces_no_program(request):
-    """In the quick tier a test may compile the shipped default programs (dynamics.engine.shipped)
-    but trace none: a test that needs another program (tracing and compiling it takes seconds)
-    belongs to the full suite, marked slow. Fails the test that does, naming the cause."""
-    if not _quick_tier(request.config):
+    """A test not marked slow (the quick tier, ``pytest -m "not slow"``) may compile the shipped
+    default programs (dynamics.engine.shipped) but trace none: a test that needs another program
+    (tracing and compiling it takes seconds) belongs to the slow tier. Fails a test that does,
+    naming the cause. (In a run of both tiers a program traced by an earlier test is in memory,
+    so only the quick tier's own run catches every such test.)"""
+    if request.node.get_closest_marker("slow") is not None:
         yield
         return
     from dynamics.engine import cache, executor
@@ -72,6 +70,6 @@ def _the_quick_tier_traces_no_program(request):
                 f.write(f"{request.node.nodeid}\n")
     elif traced:
         pytest.fail(
-            f"traced {traced} program(s) in the quick tier: mark the test slow, or write the "
+            f"traced {traced} program(s) in a test not marked slow: mark it slow, or write the "
             "shipped traces anew if a traced module changed (python -m dynamics.shipped)"
         )

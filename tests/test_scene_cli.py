@@ -94,8 +94,10 @@ def test_cli_scene_run_with_json(tmp_path, capsys):
     )  # inf -> null
     arrays = np.load(out / "trajectories.npz")
     assert arrays["impact0_t"].size > 100 and np.all(np.isfinite(arrays["impact4_Fn"]))
+    assert arrays["status"].tolist() == ["ok"] * 5  # every impact's status, beside its arrays
     assert json.loads(str(arrays["units"])) == {
         "v_impact": "m/s",
+        "status": "",
         "t": "s",
         "alpha": "m",
         "alpha_dot": "m/s",

@@ -24,12 +24,19 @@ process. Figures go into the run's staging folder, so a painter killed halfway l
 
 from __future__ import annotations
 
+import ctypes
+import io
 import os
 import pickle
+import selectors
 import signal
 import subprocess
 import sys
 import threading
+
+# dynamics.app.figures is imported only inside the functions that draw: the command line imports
+# this module first thing, to start the painters before it loads the scene, and figures brings
+# numpy and the physics (~0.1 s) that would delay them.
 
 #: Seconds the figures may take in the painter before they are drawn in the caller instead.
 TIMEOUT = 300
@@ -133,8 +140,6 @@ def _write(pipe, payload: bytes) -> None:
 def _read(process: subprocess.Popen, timeout: float) -> bytes:
     """All of ``process``'s stdout, up to its end; ``TimeoutError`` if it says nothing for
     ``timeout`` seconds."""
-    import selectors
-
     stdout = process.stdout
     assert stdout is not None
     chunks: list[bytes] = []
@@ -153,9 +158,7 @@ def serve() -> None:
     """The painter's process: make matplotlib draw one small figure at once (its import, a font
     and the mathtext parser), while the parent computes; then read the job, draw, answer, and
     exit without the interpreter's teardown (nothing of it is needed once the answer is out)."""
-    import io
-
-    from .figures import warm_up
+    from .figures import warm_up  # (only when drawing: see the imports)
 
     _die_with_parent()  # a run that is killed leaves no painter drawing into its staging folder
     warm_up(io.BytesIO())
@@ -178,9 +181,7 @@ def _prepare_while_waiting() -> None:
     """Make the blank figures ahead (:func:`dynamics.app.figures.prepare`), the costliest first, one
     at a time for as long as the job has not come: made once it is there, they would hold up the
     forks by more than they save. (Where a pipe cannot be polled, on Windows, none is made.)"""
-    import selectors
-
-    from .figures import BY_COST, prepare
+    from .figures import BY_COST, prepare  # (only when drawing: see the imports)
 
     if os.name != "posix":
         return
@@ -197,7 +198,7 @@ def draw(arguments: tuple, names: tuple[str, ...], cores: int) -> list[str]:
     others), shared out between ``cores`` processes: this one and a fork of it for each other share.
     Returns the names once every copy has drawn its share; a share whose copy failed to start or
     died is drawn here, and an exception raised in a copy is raised here."""
-    from .figures import shares
+    from .figures import shares  # (only when drawing: see the imports)
 
     mine, *others = shares(max(1, min(cores, len(names))), names)
     copies = [(share, _fork(arguments, share)) for share in others]
@@ -215,7 +216,7 @@ def draw(arguments: tuple, names: tuple[str, ...], cores: int) -> list[str]:
 
 def _draw_share(arguments: tuple, share: tuple[str, ...]) -> list[str]:
     """:func:`dynamics.app.figures.scene_figures` of ``arguments`` for the figures ``share``."""
-    from .figures import scene_figures
+    from .figures import scene_figures  # (only when drawing: see the imports)
 
     pair, result, representatives, separation, folder = arguments
     return scene_figures(pair, result, representatives, separation, folder, share)
@@ -253,8 +254,6 @@ def _die_with_parent(parent: int | None = None) -> None:
     if not sys.platform.startswith("linux"):
         return
     try:
-        import ctypes
-
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         return

@@ -10,6 +10,7 @@ from ..physics import regime
 from ..physics.bodies import Pair, Wall
 from ..physics.jkr import JKRConstants
 from ..physics.results import ImpactResult
+from .failures import OK, succeeded
 
 
 def constants_table(pair: Pair, c: JKRConstants, separation: str) -> str:
@@ -55,7 +56,8 @@ def regime_warning(pair: Pair) -> str | None:
 
 def verification_table(r: ImpactResult, v_stick: float, contact_time_quadrature: np.ndarray) -> str:
     """One row per impact: integrated against closed form, with the contact time against quadrature,
-    and the energy budget's residual (KE_in − KE_out − W_branch − W_damping)/KE."""
+    and the energy budget's residual (KE_in − KE_out − W_branch − W_damping)/KE. A failed impact's
+    row holds its status and the closed form: its integrated fields are NaN, no result."""
     head = (
         f"{'v/v_s':>9} {'e_n (sim)':>17} {'e_n (closed)':>17} {'de_n':>9} {'E loss [J]':>12}"
         f" {'Ws [J]':>12} {'(dE-Ws)/KE':>10} {'W_damp [J]':>11} {'resid/KE':>9} {'t_c [s]':>12}"
@@ -73,13 +75,18 @@ def verification_table(r: ImpactResult, v_stick: float, contact_time_quadrature:
         }
     names = ("stuck", "e_n", "e_n_closed", "de_n", "energy_loss", "Ws", "W_damping")
     column |= {name: np.asarray(getattr(r, name)) for name in names + ("contact_time", "steps")}
+    statuses = np.broadcast_to(np.asarray(r.status, dtype=str), (len(r),)).tolist()
     rows = zip(*(np.atleast_1d(c).tolist() for c in column.values()))
-    for ratio, residual, dW, dt, stuck, e_n, closed, de_n, loss, Ws, W_d, t_c, steps in rows:
+    for row, status in zip(rows, statuses):
+        ratio, residual, dW, dt, stuck, e_n, closed, de_n, loss, Ws, W_d, t_c, steps = row
         steps = int(steps)
+        closed_text = "stuck" if closed == 0.0 else f"{closed:.14f}"
+        if status != OK:  # no result: its status where the integrated numbers would be
+            lines.append(f"{ratio:>9.4g} {status:>17} {closed_text:>17}")
+            continue
         if stuck:  # (with damping the elastic closed form may still rebound)
-            closed = "stuck" if closed == 0.0 else f"{closed:.14f}"
             lines.append(
-                f"{ratio:>9.4g} {'stuck':>17} {closed:>17} {'':>9}"
+                f"{ratio:>9.4g} {'stuck':>17} {closed_text:>17} {'':>9}"
                 f" {loss:>12.5e} {Ws:>12.5e} {'':>10} {W_d:>11.4e}"
                 f" {residual:>9.1e} {'inf':>12} {'':>9}"
                 f" {steps:>5}"
@@ -119,15 +126,27 @@ def outcomes_table(o: Mapping[str, np.ndarray], v_stick: float) -> str:
 
 
 def summary_line(r: ImpactResult) -> str:
-    de = np.abs(np.where(r.stuck, 0.0, r.de_n)).max()
-    dw = np.abs(r.dW / r.kinetic_energy).max()
-    budget = np.abs(r.energy_residual / r.kinetic_energy).max()
+    """The largest deviations from the closed form, over the impacts that succeeded (a failed
+    one's fields are NaN: no result; a NaN of one that succeeded shows), and the timing."""
     t = r.timing
     if t is None:
         raise ValueError("the result has no timing: it did not come from a simulate_impacts call")
+    ok = succeeded(r.status, len(r))
+    count = int(ok.sum())
+    if count:
+        kinetic = np.asarray(r.kinetic_energy)[ok]
+        de = np.abs(np.where(r.stuck, 0.0, r.de_n)[ok]).max()
+        dw = np.abs(np.asarray(r.dW)[ok] / kinetic).max()
+        budget = np.abs(np.asarray(r.energy_residual)[ok] / kinetic).max()
+        deviations = (
+            f"max |de_n| = {de:.2e}, max |dE - Ws|/KE = {dw:.2e}, "
+            f"max |energy budget residual|/KE = {budget:.2e}"
+        )
+    else:
+        deviations = "none succeeded"
+    failed = f" ({len(r) - count} failed, left out)" if 0 < count < len(r) else ""
     return (
-        f"{len(r)} impacts: max |de_n| = {de:.2e}, max |dE - Ws|/KE = {dw:.2e}, "
-        f"max |energy budget residual|/KE = {budget:.2e}; "
+        f"{len(r)} impacts{failed}: {deviations}; "
         f"compile {t['compile']:.2f} s, run {t['run']:.3f} s "
         f"({1e6 * t['run'] / len(r):.1f} us per impact)"
     )
@@ -135,12 +154,15 @@ def summary_line(r: ImpactResult) -> str:
 
 def summary_table(summary: dict) -> str:
     """One row per column of a streamed sweep's table: unit, and minimum, mean and maximum of its
-    finite values (or the count of true values of a flag)."""
+    finite values (or the count of true values of a flag, or of each label of a string column)."""
     head = f"{'field':<24} {'unit':>5} {'min':>13} {'mean':>13} {'max':>13} {'not finite':>10}"
     lines = [head, "-" * len(head)]
     for name, c in summary["columns"].items():
         if "true" in c:
             lines.append(f"{name:<24} {c['unit']:>5} {'':>52}  true: {c['true']}")
+        elif "counts" in c:  # a label (status, regime): how many impacts have each
+            counts = ", ".join(f"{label}: {n}" for label, n in c["counts"].items())
+            lines.append(f"{name:<24} {c['unit']:>5} {'':>52}  {counts}")
         elif c.get("finite"):
             lines.append(
                 f"{name:<24} {c['unit']:>5} {c['min']:>13.6g} {c['mean']:>13.6g}"

@@ -28,6 +28,7 @@ from ..physics.results import TRAJECTORY_FIELDS, ImpactOutcomes, ImpactResult
 from ..simulation.impact import simulate_impacts
 from . import figures, painter, report, sweep
 from .columns import UNITS
+from .failures import Failures, succeeded, successes, summary_lines
 from .output import OutputFolder
 from .painter import Painter
 from .records import finite_or_none, scene_json
@@ -59,6 +60,13 @@ class SceneRun:
     def v_stick(self) -> float:
         return self.constants.sticking_velocity(self.scene.separation)
 
+    @property
+    def failures(self) -> Failures | None:
+        """The impacts whose integration failed; None where the run integrated nothing."""
+        if self.result is None:
+            return None
+        return Failures.of(self.scene, self.result.status, self.result.v_impact)
+
     def text(self) -> str:
         s = self.scene
         parts = report.scene_header(s, self.constants)
@@ -89,6 +97,7 @@ class SceneRun:
                 "Outcomes (closed form)",
                 report.outcomes_table(self.outcomes, self.v_stick),
             ]
+        parts += summary_lines(self.failures)
         if self.files:
             parts += ["", "Wrote: " + ", ".join(self.files)]
         return "\n".join(parts)
@@ -108,6 +117,8 @@ class SceneRun:
             out["simulation"] = self.result.as_dict() | {"timing": self.result.timing}
             if self.contact_time_quadrature is not None:
                 out["simulation"]["contact_time_quadrature"] = self.contact_time_quadrature.tolist()
+        if self.failures is not None:
+            out["failures"] = self.failures.as_json()
         out["files"] = self.files
         named = set(out["outcomes"]) | set(out.get("simulation", {}))
         out["units"] = {name: UNITS[name] for name in sorted(named) if name in UNITS}
@@ -213,13 +224,14 @@ def _compute(
     dense = scene.wants("trajectories") or (scene.wants("figures") and v.size <= DENSE_FIGURE_SWEEP)
     if any(scene.wants(r) for r in ("verification", "trajectories", "figures")):
         phases.next(f"integrating {v.size} impact{'s' if v.size > 1 else ''}")
-        run.result = simulate_impacts(
+        run.result = simulate_impacts(  # a failed impact is recorded, not raised: run.failures
             pair,
             v,
             trajectory=dense,
             samples=scene.samples,
             progress=progress,
             client=client,
+            throw=False,
             **options,
         )
     if scene.wants("verification"):
@@ -233,31 +245,42 @@ def _compute(
         picks = representative_impacts(result, run.v_stick)
         if result.trajectory is not None:
             run.representatives = [result[i] for i in picks]
-        else:
+        elif picks:
             traced = simulate_impacts(
-                pair, v[picks], trajectory=True, samples=scene.samples, progress=progress, **options
+                pair,
+                v[picks],
+                trajectory=True,
+                samples=scene.samples,
+                progress=progress,
+                throw=False,
+                **options,
             )
-            run.representatives = [traced[i] for i in range(len(traced))]
+            # (in a batch of their own an impact can round differently: one that fails is left out)
+            run.representatives = successes(traced)
     return run
 
 
 def representative_impacts(result: ImpactResult, v_stick: float) -> list[int]:
-    """At most three impacts to draw: the fastest that sticks, the one nearest v = 2·v_s among the
-    rebounds, and the fastest."""
+    """At most three impacts to draw, among those that succeeded (a failed one has no numbers to
+    draw): the fastest that sticks, the one nearest v = 2·v_s among the rebounds, and the fastest;
+    none if every impact failed."""
     v, stuck = np.asarray(result.v_impact), np.asarray(result.stuck)
+    ok = succeeded(result.status, v.size)
+    sticks, rebounds, every = (np.flatnonzero(ok & mask) for mask in (stuck, ~stuck, ok))
     picks = []
-    if stuck.any():
-        picks.append(int(np.flatnonzero(stuck)[np.argmax(v[stuck])]))
-    if (~stuck).any():
-        rebounds = np.flatnonzero(~stuck)
+    if sticks.size:
+        picks.append(int(sticks[np.argmax(v[sticks])]))
+    if rebounds.size:
         picks.append(int(rebounds[np.argmin(np.abs(np.log(v[rebounds] / (2.0 * v_stick))))]))
-    picks.append(int(np.argmax(v)))
+    if every.size:
+        picks.append(int(every[np.argmax(v[every])]))
     return list(dict.fromkeys(picks))
 
 
 def _write_files(run: SceneRun, folder: OutputFolder, painters: Sequence[Painter]) -> None:
     """Every requested file into the staging folder; the figures by ``painters`` if there are
-    any, shared out between them (:func:`dynamics.app.figures.shares`), else here."""
+    any, shared out between them (:func:`dynamics.app.figures.shares`), else here. A run whose
+    every impact failed draws no figures: it has nothing to draw."""
     scene, staging = run.scene, folder.staging
     if staging is None:
         raise RuntimeError("the output folder was committed or discarded already")
@@ -269,13 +292,16 @@ def _write_files(run: SceneRun, folder: OutputFolder, painters: Sequence[Painter
         )
         if scene.wants(request)
     ]
-    names += list(figures.SCENE_FIGURES) if scene.wants("figures") else []
+    draws = scene.wants("figures") and bool(run.representatives)
+    names += list(figures.SCENE_FIGURES) if draws else []
     run.files = [str(folder.path / n) for n in names]
     drawing: list[tuple[Painter | None, tuple[str, ...]]] = []
-    if scene.wants("figures"):  # handed over first, drawn while the rest is written
-        if run.result is None:
+    if draws:  # handed over first, drawn while the rest is written
+        result = run.result
+        if result is None:
             raise RuntimeError("the figures need the batch integration, which did not run")
-        points = figures.Points(np.asarray(run.result.v_impact), np.asarray(run.result.e_n))
+        ok = succeeded(result.status, len(result))  # the e_n points of the impacts that succeeded
+        points = figures.Points(np.asarray(result.v_impact)[ok], np.asarray(result.e_n)[ok])
         job = (scene.pair, points, run.representatives, scene.separation, staging)
         shares = figures.shares(max(len(painters), 1))
         drawing = [
@@ -294,10 +320,11 @@ def _write_files(run: SceneRun, folder: OutputFolder, painters: Sequence[Painter
             for i, t in enumerate(result.trajectory)
             for k in TRAJECTORY_FIELDS
         }
-        units = {name: UNITS[name] for name in ("v_impact", *TRAJECTORY_FIELDS)}
+        units = {name: UNITS[name] for name in ("v_impact", "status", *TRAJECTORY_FIELDS)}
         np.savez_compressed(
             staging / "trajectories.npz",
             v_impact=result.v_impact,
+            status=np.asarray(result.status, dtype=str),  # a failed impact's times are NaN
             units=np.array(json.dumps(units)),  # {quantity: unit}, as JSON
             **arrays,
         )

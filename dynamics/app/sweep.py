@@ -43,6 +43,7 @@ from ..physics.results import BATCH_LEVEL, TRAJECTORY_FIELDS, ImpactResult
 from ..simulation.impact import simulate_impacts
 from . import columns, figures, report
 from .chunks import ChunkStore, remove_abandoned, store_folder
+from .failures import Failures, successes, summary_lines
 from .output import OutputFolder, remove_tree
 from .records import finite_or_none, scene_json
 from .scene import Scene, solve_options
@@ -131,11 +132,12 @@ def compute_chunk(
     tables = {"outcomes": dict(jkr.impact_outcomes(scene.pair, v, scene.separation))}
     timing: dict = {}
     if integrates(scene):
-        result = simulate_impacts(
+        result = simulate_impacts(  # a failed impact is recorded in its status column
             scene.pair,
             v,
             trajectory=scene.wants("trajectories"),
             samples=scene.samples,
+            throw=False,
             **solve_options(scene),
         )
         tables["simulation"] = result_columns(result)
@@ -192,6 +194,8 @@ class SweepRun:
     summary: dict = field(default_factory=dict)
     timing: dict = field(default_factory=dict)
     files: list[str] = field(default_factory=list)
+    #: The impacts whose integration failed; None where the sweep integrates nothing.
+    failures: Failures | None = None
 
     @property
     def v_stick(self) -> float:
@@ -214,6 +218,7 @@ class SweepRun:
             ]
         if "checks" in self.summary.get("simulation", {}):
             parts.append(report.checks_line(self.summary["simulation"]["checks"]))
+        parts += summary_lines(self.failures)
         if self.files:
             parts += ["", "Wrote: " + ", ".join(self.files)]
         return "\n".join(parts)
@@ -229,6 +234,8 @@ class SweepRun:
             timing=self.timing,
         )
         out["summary"] = self.summary
+        if self.failures is not None:
+            out["failures"] = self.failures.as_json()
         out["files"] = self.files
         return finite_or_none(out)
 
@@ -332,6 +339,7 @@ def _assemble(
     summaries = {name: Summary() for name in names if name != "trajectories"}
     picks = Picks(scene.speeds.size, run.v_stick)
     picked_from = "simulation" if "simulation" in names else "outcomes"
+    run.failures = Failures(scene) if "simulation" in names else None
     try:
         for index in _progress(range(run.chunks), run.chunks, progress, "writing"):
             for name in names:
@@ -344,6 +352,8 @@ def _assemble(
                         csv[name].append(arrow_table)
                     if name == picked_from:
                         picks.add(index * run.chunk, values)
+                    if name == "simulation" and run.failures is not None:
+                        run.failures.add(values["status"], values["v_impact"])
     finally:
         writers: list[columns.Stream | columns.CsvTable] = [*streams.values(), *csv.values()]
         for writer in writers:
@@ -360,19 +370,22 @@ def _assemble(
 
 def _figures(scene: Scene, picks: Picks, staging: Path) -> list[str]:
     """The scene's figures: the e_n points picked, and the representative impacts integrated again
-    with their trajectories."""
+    with their trajectories (in a batch of their own an impact can round differently: one that
+    fails there is left out); none where every impact failed, which leaves nothing to draw."""
+    if not picks.speeds():
+        return []
     traced = simulate_impacts(
         scene.pair,
         np.array(picks.speeds()),
         trajectory=True,
         samples=scene.samples,
+        throw=False,
         **solve_options(scene),
     )
+    representatives = successes(traced)
+    if not representatives:
+        return []
     figures.scene_figures(
-        scene.pair,
-        picks.restitution(),
-        [traced[i] for i in range(len(traced))],
-        scene.separation,
-        staging,
+        scene.pair, picks.restitution(), representatives, scene.separation, staging
     )
     return list(figures.SCENE_FIGURES)

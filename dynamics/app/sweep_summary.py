@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import columns
+from .failures import count_labels, succeeded
 from .figures import Points
 
 #: At most this many impacts' e_n are drawn in the restitution figure of a streamed sweep.
@@ -15,7 +16,9 @@ FIGURE_POINTS = 4000
 
 class Summary:
     """Count, minimum, mean and maximum of every numeric column over the chunks (finite values),
-    the number of true values of every flag, and the verification's largest deviations."""
+    the number of true values of every flag, the count of each label of every string column
+    (``status``, ``regime``), and the verification's largest deviations over the impacts that
+    succeeded."""
 
     def __init__(self) -> None:
         self.columns: dict[str, dict] = {}
@@ -26,6 +29,10 @@ class Summary:
             entry = self.columns.setdefault(name, {"unit": columns.unit(name)})
             if x.dtype == bool:
                 entry["true"] = entry.get("true", 0) + int(np.count_nonzero(x))
+            elif x.dtype.kind in "OUS":  # strings (pyarrow reads them as objects)
+                counts = entry.setdefault("counts", {})
+                for label, n in count_labels(x).items():
+                    counts[label] = counts.get(label, 0) + n
             elif np.issubdtype(x.dtype, np.number):
                 _accumulate(entry, x.astype(np.float64))
         for name, deviation in _deviations(values).items():
@@ -53,12 +60,29 @@ def _accumulate(entry: dict, x: np.ndarray) -> None:
         entry["sum"] = entry.get("sum", 0.0) + float(finite.sum())
 
 
+#: The columns the checks read.
+_CHECKED = (
+    "de_n",
+    "stuck",
+    "dW",
+    "kinetic_energy",
+    "steps",
+    "contact_time",
+    "contact_time_quadrature",
+)
+
+
 def _deviations(values: dict[str, np.ndarray]) -> dict[str, float]:
     """The integration against the closed form, where a chunk holds both: largest |de_n| of the
     rebounds, |dE − Ws|/KE, the relative contact-time error against quadrature; and the most
-    steps."""
+    steps; over the impacts that succeeded (a failed one's fields are NaN: no result), none where
+    no impact of the chunk succeeded (a deviation of 0 would say they agree)."""
     if "de_n" not in values:
         return {}
+    ok = succeeded(values.get("status"), values["de_n"].size)
+    if not ok.any():
+        return {}
+    values = {name: values[name][ok] for name in _CHECKED if name in values}
     rebound = ~values["stuck"]
     out = {
         "max_abs_de_n": _largest(np.abs(values["de_n"][rebound])),
@@ -79,8 +103,8 @@ def _largest(x: np.ndarray) -> float:
 class Picks:
     """What the figures of a streamed sweep draw: the e_n of at most FIGURE_POINTS impacts (evenly
     spread by index) and the representative impacts of
-    :func:`dynamics.app.runner.representative_impacts`,
-    found a chunk at a time."""
+    :func:`dynamics.app.runner.representative_impacts`, among the impacts that succeeded, found a
+    chunk at a time."""
 
     def __init__(self, total: int, v_stick: float) -> None:
         self.every = max(1, -(-total // FIGURE_POINTS))
@@ -89,9 +113,14 @@ class Picks:
         self.best: dict[str, tuple[float, float]] = {}  # role -> (score, speed)
 
     def add(self, first: int, values: dict[str, np.ndarray]) -> None:
-        v, stuck = values["v_impact"], values["stuck"]
-        keep = (np.arange(first, first + v.size) % self.every) == 0
-        self.points.append((v[keep], values["e_n"][keep]))
+        """The next chunk's columns (its first impact's index ``first``); only the impacts that
+        succeeded are drawn."""
+        ok = succeeded(values.get("status"), values["v_impact"].size)
+        keep = ok & ((np.arange(first, first + ok.size) % self.every) == 0)
+        self.points.append((values["v_impact"][keep], values["e_n"][keep]))
+        v, stuck = values["v_impact"][ok], values["stuck"][ok]
+        if not v.size:
+            return
         if stuck.any():
             self._offer("stuck", float(v[stuck].max()), float(v[stuck].max()))
         if (~stuck).any():

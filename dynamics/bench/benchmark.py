@@ -24,10 +24,12 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing
 import os
 import platform
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 import warnings
@@ -470,8 +472,6 @@ def lammps_rows(
 
 def _in_fresh_process(function, *args):
     """``function(*args)`` in a fresh (spawned) process, for LAMMPS (see :func:`lammps_rows`)."""
-    import multiprocessing
-
     with ProcessPoolExecutor(
         max_workers=1, mp_context=multiprocessing.get_context("spawn")
     ) as pool:
@@ -640,8 +640,6 @@ def growth_rows(
 def scene_costs() -> list[dict]:
     """Wall time of ``jkr-impact run`` on the default scene by request, each in a fresh process:
     first with an empty cache (as on a fresh install), then again with the cache it left."""
-    import sys
-
     rows = []
     for requests in (
         ["outcomes"],

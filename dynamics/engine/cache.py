@@ -52,6 +52,8 @@ from functools import cache
 from pathlib import Path
 from typing import TypeVar
 
+import platformdirs
+
 from . import provenance
 
 ENV = "JKR_IMPACT_CACHE"
@@ -92,8 +94,6 @@ def directory() -> Path | None:
     else:
         value = os.environ.get(ENV)
         if value is None:
-            import platformdirs
-
             root = Path(platformdirs.user_cache_dir("jkr-impact", appauthor=False))
         elif value.strip().lower() in OFF:
             root = None
