@@ -89,6 +89,7 @@ def test_a_stored_program_is_read_back_and_gives_the_same_numbers(silica_pair, s
     assert same(written, reference) and same(read_back, reference)
 
 
+@pytest.mark.slow
 def test_batches_of_other_sizes_reuse_the_program(silica_pair, store):
     """Two widths: one impact, 4, 5, 17 and 32 impacts share the width-one program; 40 and 700 (two
     chunks) the wide one."""
@@ -118,6 +119,7 @@ def damage(path, how):
     path.write_bytes(bytes(blob))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["flip a bit", "truncate", "empty", "foreign", "header only"])
 def test_a_damaged_entry_is_rebuilt(silica_pair, store, how):
     reference = uncached(silica_pair)
@@ -165,6 +167,7 @@ def test_a_forged_header_is_caught_by_the_canary(silica_pair, store):
     assert same(run(silica_pair), reference) and cache.stats["rejected"] == rejected + 1
 
 
+@pytest.mark.slow
 def test_an_unusable_cache_folder_warns_and_runs_without(silica_pair, tmp_path):
     """A cache path below a regular file cannot be created (true even for root)."""
     blocker = tmp_path / "a-file"
@@ -221,6 +224,7 @@ def test_the_key_covers_settings_sources_and_libraries(monkeypatch):
     assert cache.key("impact", {"width": 1}) != base
 
 
+@pytest.mark.slow
 def test_a_folder_others_may_write_is_not_used(silica_pair, store):
     """Loading an entry unpickles it: a cache folder writable by others is neither read nor
     written."""

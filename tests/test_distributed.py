@@ -126,6 +126,7 @@ def test_the_command_line_runs_a_scene_on_a_scheduler(tmp_path, client):
     )
 
 
+@pytest.mark.slow
 def test_an_address_with_no_scheduler_is_an_input_error(monkeypatch, tmp_path, capsys):
     monkeypatch.setattr(distributed, "CONNECT_TIMEOUT", 1)
     with pytest.raises(InputError, match="no Dask scheduler answered there"):

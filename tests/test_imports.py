@@ -153,6 +153,7 @@ def environment_change(code: str, tmp_path) -> tuple[dict, str]:
     return json.loads(done.stdout.splitlines()[-1]), done.stderr
 
 
+@pytest.mark.slow
 def test_a_first_simulation_changes_the_environment_only_as_importing_jax_does(tmp_path):
     """With JAX not imported yet, the first program is made while JAX is imported, on a client
     made before JAX (dynamics.engine.executor): the environment then changes exactly as by ``import

@@ -237,6 +237,7 @@ def test_bad_batch_velocity_is_named_by_index(silica_pair):
         simulate_impacts(silica_pair, [0.1, 0.2, -0.3])
 
 
+@pytest.mark.slow
 def test_pull_off_separation_and_turn_inside_one_step_is_a_separation():
     """At loose tolerance one step can pass s_c, turn, and end still below s_c with v > 0 (diffrax
     then reports only the separation condition): the separation is located backwards from the

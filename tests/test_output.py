@@ -162,6 +162,7 @@ HOLDER = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_a_killed_run_does_not_block_the_next(tmp_path):
     """The claim of a folder is a flock, dropped by the kernel when its process dies: a second
     process is refused while the first lives (exit code 2, the holder named) and runs after the

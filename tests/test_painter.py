@@ -111,6 +111,7 @@ def _draw_in_a_fresh_process(job, folder, how=""):
     return done.stdout.strip()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["", "die"])
 def test_the_painter_shares_the_figures_out_between_forked_copies(job, tmp_path, how):
     """On 4 cores the painter forks 3 copies and every figure is written once; a copy that dies
@@ -122,6 +123,7 @@ def test_the_painter_shares_the_figures_out_between_forked_copies(job, tmp_path,
     assert pngs(folder) == sorted(figures.SCENE_FIGURES)
 
 
+@pytest.mark.slow
 def test_an_exception_in_a_copy_is_raised_by_the_painter(job, tmp_path):
     folder = tmp_path / "figures"
     folder.mkdir()
@@ -159,6 +161,7 @@ def test_copies_end_with_their_painter(job, tmp_path):
         process.wait()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks only on Linux")
 def test_the_painter_forks_only_when_it_has_one_thread():
     """A fork keeps only the calling thread, so a painter draws on several cores only when it
@@ -183,6 +186,7 @@ def test_the_painter_forks_only_when_it_has_one_thread():
             assert threads == 1  # the painter's environment leaves it one thread: it forks
 
 
+@pytest.mark.slow
 def test_two_painters_draw_every_figure(tmp_path):
     """Two painters, each with its share (and each sharing it with its copies), write all four
     figures; both are ended by the run."""
@@ -198,6 +202,7 @@ def test_two_painters_draw_every_figure(tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_figures_of_a_dead_painter_are_drawn_by_the_run(tmp_path):
     """A painter that died before its job (killed here) costs nothing but time: its share is
     drawn in the calling process, and the other painter's share by that painter."""
@@ -226,6 +231,7 @@ def _blanks_made() -> int:
     return sum(len(made) for made in figures._blanks.values())
 
 
+@pytest.mark.slow
 def test_figures_on_blanks_made_ahead_are_the_same_pixels(job, tmp_path):
     """figures.prepare makes the figures' axes and ticks before the data; every figure drawn on
     them is, pixel for pixel, the figure drawn on new ones, and each blank is used."""

@@ -17,6 +17,7 @@ def dopri8():
     return runtime.compile_module(executor.trace(1, Settings()), executor.shapes(1))
 
 
+@pytest.mark.slow
 def test_every_solver_loop_is_compiled_as_one_function(dopri8):
     """XLA tags a loop it compiles as one function xla_cpu_small_call; with XLA's default limit
     Dopri8's stage loops would run op by op."""
@@ -29,6 +30,7 @@ def test_every_solver_loop_is_compiled_as_one_function(dopri8):
 _PLUMBING = {"parameter", "constant", "copy", "tuple", "get-tuple-element", "bitcast", "fusion"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "settings",
     [Settings(), Settings(samples=20, damping="velocity")],
@@ -73,6 +75,7 @@ def test_the_programs_client_is_made_inline_and_is_not_jaxs():
     assert runtime.identity()[runtime.OPTION] == runtime.BYTES
 
 
+@pytest.mark.slow
 def test_a_serialized_program_gives_the_same_numbers(dopri8):
     x = np.array([CANARY])
     again = runtime.deserialize(dopri8.serialize(), [(1, len(program.INPUTS))])
@@ -81,6 +84,7 @@ def test_a_serialized_program_gives_the_same_numbers(dopri8):
     assert np.array_equal(first[0], second[0]) and np.isfinite(first[0]).all()
 
 
+@pytest.mark.slow
 def test_results_are_writable_copies(dopri8):
     out = dopri8(np.array([CANARY]))[0]
     out[0, 0] = 1.0  # not a view of XLA's buffer

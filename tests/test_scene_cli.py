@@ -264,6 +264,7 @@ def test_binary_and_absurdly_nested_scene_files_are_scene_errors(tmp_path):
         parse_scene("a = " + "[" * 5000 + "]" * 5000)
 
 
+@pytest.mark.slow
 def test_the_console_command_ends_with_its_output_and_exit_code(tmp_path):
     """``python -m dynamics`` (the console command, which ends without the interpreter's teardown)
     delivers all it printed through a pipe and writes every file; a bad scene ends with code 2 and

@@ -44,6 +44,7 @@ def same_environment() -> bool:
     return usable_here() and index["libraries"] == provenance.library_versions()
 
 
+@pytest.mark.slow
 def test_each_shipped_trace_is_the_trace_of_todays_source():
     """Where the libraries are those the traces were made with, every shipped program is found
     and its text is exactly what tracing it now gives; with another jaxlib none is used."""
@@ -145,6 +146,7 @@ def python(code: str, unset: tuple[str, ...] = (), **env) -> subprocess.Complete
     )
 
 
+@pytest.mark.slow
 def test_jax_settings_are_the_defaults_before_and_after_importing_jax():
     """Without JAX_* variables the settings are ``{}`` before JAX is imported and after, so the
     command line's cache entries serve a program that imported JAX first, and back; a JAX_*
@@ -216,6 +218,7 @@ def test_the_cpu_client_is_chosen_without_importing_jax():
     assert done.stderr == ""  # XLA's INFO lines of a client made before JAX's import: none
 
 
+@pytest.mark.slow
 def test_an_installed_plugin_means_asking_jax(tmp_path):
     """A ``jax_plugins`` package on the path (how a GPU's plugin is installed): not known to be
     CPU only, so JAX is imported and asked for its default backend."""

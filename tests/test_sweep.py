@@ -295,6 +295,7 @@ KILLED_IN_REMOVAL = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("when", ["before", "while"])
 def test_a_kill_before_or_while_the_store_is_removed_leaves_nothing_a_rerun_trips_on(
     tmp_path, when
