@@ -275,3 +275,19 @@ def test_processes_writing_one_empty_cache_at_once_agree(tmp_path):
         [sys.executable, "-c", script], env=env, stdout=subprocess.PIPE, text=True, check=True
     )
     assert again.stdout == outputs[0]
+
+
+def test_an_entry_that_is_not_a_regular_file_never_blocks(tmp_path):
+    """A FIFO (or any file that is not a regular one) under an entry's name is not read, so it
+    cannot block: the entry is skipped, with one warning, and the caller compiles."""
+    folder = tmp_path / "cache"
+    cache.set_directory(folder)
+    try:
+        entry = cache.key("impact", {"width": 1})
+        programs = cache.directory()
+        programs.mkdir(parents=True, mode=0o700)
+        os.mkfifo(programs / f"{entry}.jkrprog", 0o600)
+        with pytest.warns(cache.CacheWarning, match="not a regular file"):
+            assert cache.load(entry, {"width": 1}, lambda payload, header: payload) is None
+    finally:
+        cache.set_directory()

@@ -359,3 +359,12 @@ def test_a_result_that_lost_the_energy_balance_is_an_error_not_a_result(silica_p
         np.max(np.abs(r.energy_drift) / np.maximum(r.kinetic_energy, r.Ws))
         < 1e-4 * ENERGY_ERROR_LIMIT
     )
+
+
+def test_a_gap_whose_approach_takes_forever_is_refused_before_any_work(silica_pair):
+    """No inf in a result: a gap so long at so slow a speed that the approach's time overflows is
+    refused, naming the gap, the speed and the valid range."""
+    with pytest.raises(InputError, match=r"gap = 1e\+300 m is out of range at v_impact = 1e-09"):
+        simulate_impact(silica_pair, 1e-9, gap=1e300)
+    with pytest.raises(InputError, match="gap = 1e\\+295 m .* at v_impact = 1e-09"):
+        simulate_impacts(silica_pair, [1.0, 1e-9], gap=1e295)  # (the slowest speed named)

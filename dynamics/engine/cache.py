@@ -39,10 +39,12 @@ then stored here, under a key that names the shipped trace it was compiled from.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
 import platform
+import stat
 import sys
 import tempfile
 import warnings
@@ -141,7 +143,7 @@ def load(
     if path.exists() and not _trusted(path):
         return None
     try:
-        blob = path.read_bytes()
+        blob = _read_regular_file(path)
     except (FileNotFoundError, NotADirectoryError):  # no entry (or no folder) yet
         return None
     except OSError as exc:
@@ -223,6 +225,20 @@ def _trusted(path: Path) -> bool:
         f"{st.st_mode & 0o777:o}); it is not used (set {ENV}=DIR to a folder of your own)",
     )
     return False
+
+
+def _read_regular_file(path: Path) -> bytes:
+    """The bytes of ``path``, or OSError if it is not a regular file. Opened without blocking and
+    checked before it is read: a FIFO, socket or device put in the cache would otherwise block the
+    read (a FIFO with no writer waits for ever) or never end."""
+    descriptor = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    try:
+        if not stat.S_ISREG(os.fstat(descriptor).st_mode):
+            raise OSError(errno.EINVAL, "not a regular file")
+        with os.fdopen(descriptor, "rb", closefd=False) as f:
+            return f.read()
+    finally:
+        os.close(descriptor)
 
 
 def _unpack(blob: bytes) -> tuple[dict, bytes]:

@@ -46,7 +46,7 @@ from ..physics import validation as check
 from ..physics.bodies import Pair
 from ..physics.damping import Damping, as_damping
 from ..physics.results import ImpactResult, IntegrationError, Trajectory
-from ..physics.scaling import Scales, impact_scales
+from ..physics.scaling import NORMAL, Scales, impact_scales
 
 if TYPE_CHECKING:
     from distributed import Client
@@ -182,6 +182,7 @@ def _simulate(
     """The impacts of checked pairs at checked speeds: a batch result, or with ``single`` the
     result of the one impact (float fields)."""
     gap = check.real("gap", gap, low=0.0, low_open=False)
+    _check_approach_time(gap, v)
     jkr.separation_rule(separation)
     damping = as_damping(damping)
     if not isinstance(trajectory, bool):
@@ -410,6 +411,21 @@ def _raise_for_status(
             eta_n=eta_n,
         ),
     )
+
+
+def _check_approach_time(gap: float, v: np.ndarray) -> None:
+    """InputError unless the free flight over ``gap`` takes a time within
+    :data:`dynamics.physics.scaling.NORMAL` at every speed ``v`` (> 0): every event time of a
+    result is that time plus a contact's, and must be a number, not inf."""
+    with np.errstate(over="ignore"):
+        slowest = float(np.min(v))
+        flight = gap / slowest
+    if not flight <= NORMAL[1]:
+        raise check.InputError(
+            f"gap = {gap:.6g} m is out of range at v_impact = {slowest:.6g} m/s: the approach "
+            f"would take {flight:.3g} s; valid range: gap ≤ {NORMAL[1]:g} s × v_impact "
+            f"= {NORMAL[1] * slowest:.6g} m"
+        )
 
 
 def _broadcast_inputs(pairs, v_impact) -> tuple[list[Pair], np.ndarray]:
