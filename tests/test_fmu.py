@@ -103,6 +103,7 @@ CASES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", CASES)
 def test_fmu_matches_the_python_integration_and_the_closed_form(fmu_path, case):
     params = CASES[case]
@@ -535,6 +536,7 @@ DAMPED = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule", [0, 1])
 @pytest.mark.parametrize("model", DAMPED)
 def test_damped_fmu_matches_the_python_integration(fmu_path, model, rule):

@@ -9,10 +9,14 @@
 #include "jkr_variables.h"
 
 enum { LOG_WARNING = 8 };
+/* A model message (a failed energy budget names its terms, the limit and what to change) and the
+ * text logged around it, the function and the time: room for both. */
+enum { MESSAGE = 384, REASON = MESSAGE + 128, TEXT = REASON + 128 };
 static const char *const CATEGORIES[] = {"logEvents", "logStatusError", "logAll",
                                          "logStatusWarning"};
 #define N_CATEGORIES (sizeof CATEGORIES / sizeof CATEGORIES[0])
-static const unsigned char TAG[8] = {'J', 'K', 'R', 'S', 'T', 'A', 'T', '2'};
+/* The layout of a serialised state: 3 since a contact keeps its own time and energy budget. */
+static const unsigned char TAG[8] = {'J', 'K', 'R', 'S', 'T', 'A', 'T', '3'};
 
 /* --- the states each FMI function may be called in (FMI 2.0 section 4.2.4, FMI 3.0 section 4.6;
  * the Event Mode row is never reached in FMI 2.0). Getters are allowed in every state, as FMI 3.0
@@ -65,7 +69,7 @@ void instance_reset(Instance *c) {
 void instance_log(Instance *c, int status, int category, const char *fmt, ...) {
     if (!c || !c->log) return;
     if (status < STATUS_ERROR && !(c->logging_on && (c->categories & (category | LOG_ALL)))) return;
-    char text[512];
+    char text[TEXT];
     va_list args;
     va_start(args, fmt);
     vsnprintf(text, sizeof text, fmt, args);
@@ -84,7 +88,7 @@ int instance_fail(Instance *c, const char *function, const char *reason) {
 
 /* instance_fail with a formatted reason. */
 static int fail_with(Instance *c, const char *function, const char *fmt, ...) {
-    char reason[384];
+    char reason[REASON];
     va_list args;
     va_start(args, fmt);
     vsnprintf(reason, sizeof reason, fmt, args);
@@ -163,7 +167,7 @@ static void apply_tolerance(Instance *c, const char *function) {
 }
 
 int instance_initialize(Instance *c, const char *function) {
-    char msg[256];
+    char msg[MESSAGE];
     if (!instance_begin(c, CALL_EXIT_INIT, function)) return STATUS_ERROR;
     JKRModel before = c->model;
     if (c->tolerance_defined) apply_tolerance(c, function);
@@ -195,12 +199,13 @@ static int check_step(Instance *c, const char *function, double t, double h) {
 
 int instance_step(Instance *c, const char *function, double t, double h, int early_return,
                   StepResult *r) {
-    char msg[256];
+    char msg[MESSAGE];
     if (!instance_begin(c, CALL_DO_STEP, function) || check_step(c, function, t, h) != STATUS_OK)
         return STATUS_ERROR;
     JKRState *st = &c->model.st;
     JKRModel before = c->model;
-    int rc = jkr_advance(&c->model, t + h, early_return, msg, sizeof msg);
+    double elapsed = 0.0;
+    int rc = jkr_advance(&c->model, t, h, early_return, &elapsed, msg, sizeof msg);
     if (rc == JKR_ERROR || (rc == JKR_BUDGET && !early_return) ||
         jkr_check_state(&c->model, 1, msg, sizeof msg) != JKR_OK) {
         if (rc == JKR_OK || rc == JKR_EVENT) { /* the step itself succeeded, its state did not */
@@ -216,7 +221,7 @@ int instance_step(Instance *c, const char *function, double t, double h, int ear
         return fail_with(c, function, "%s; the FMU keeps its state at t = %.17g s", msg, st->t);
     }
     r->event = st->n_contacts != before.st.n_contacts || st->in_contact != before.st.in_contact;
-    r->early = rc != JKR_OK && st->t < t + h;
+    r->early = rc != JKR_OK && elapsed < h; /* (st->t may round to t + h at a large t) */
     r->t_reached = st->t;
     if (rc == JKR_EVENT)
         instance_log(c, STATUS_OK, LOG_EVENTS,
@@ -231,7 +236,7 @@ int instance_step(Instance *c, const char *function, double t, double h, int ear
 
 /* The model to read: in Initialization Mode the initial values the current parameters give. */
 static const JKRModel *readable(const Instance *c, JKRModel *scratch) {
-    char msg[256];
+    char msg[MESSAGE];
     if (c->phase != PHASE_INITIALIZATION) return &c->model;
     *scratch = c->model;
     if (jkr_initialize(scratch, c->start_time, msg, sizeof msg) != JKR_OK ||
@@ -301,7 +306,7 @@ int instance_get(Instance *c, const char *function, ValueKind kind, const unsign
 
 int instance_set(Instance *c, const char *function, ValueKind kind, const unsigned vr[], size_t nvr,
                  const void *values, size_t n_values) {
-    char msg[256] = "";
+    char msg[MESSAGE] = "";
     if (!begin_access(c, CALL_SET, function, vr, nvr, values, n_values)) return STATUS_ERROR;
     int settable = c->phase == PHASE_INSTANTIATED || c->phase == PHASE_INITIALIZATION;
     for (size_t i = 0; i < nvr; i++) {
@@ -353,7 +358,7 @@ static int check_saved(const Instance *s, int event_mode_used, char *msg, size_t
 }
 
 static int restore(Instance *c, const char *function, const Instance *saved) {
-    char msg[256];
+    char msg[MESSAGE];
     if (check_saved(saved, c->event_mode_used, msg, sizeof msg) != STATUS_OK)
         return fail_with(c, function, "not a valid JKRImpact state: %s", msg);
     for (size_t i = 0; i < N_SAVED; i++)
@@ -417,7 +422,7 @@ int instance_serialize(Instance *c, const char *function, const void *state, uns
 
 int instance_deserialize(Instance *c, const char *function, const unsigned char *bytes, size_t size,
                          void **state) {
-    char msg[256];
+    char msg[MESSAGE];
     if (!instance_begin(c, CALL_ANY, function) ||
         !instance_need(c, function, bytes, "serializedState") ||
         !instance_need(c, function, state, "FMUState"))

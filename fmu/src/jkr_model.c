@@ -2,6 +2,8 @@
 #include "jkr_model.h"
 #include "jkr_variables.h"
 
+#include <float.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -86,8 +88,11 @@ static void start_contact(JKRModel *m, double s, double alpha_dot) {
     st->in_contact = 1;
     st->s = s;
     st->v = alpha_dot / m->sc.V;
-    st->tt = st->t / m->sc.T;
-    st->w = 0.0;
+    st->tt = 0.0; /* the contact's own time: its digits are not spent on the absolute time */
+    st->w = st->w_ext = st->e_err = 0.0;
+    /* its energy relative to contact formation: 1/2 v~^2, and for equilibrium_start U~(s) - U~(s_c) */
+    st->e_in = 0.5 * st->v * st->v + (branch_potential(s, m->sc.kappa) -
+                                      branch_potential(m->sc.s_contact, m->sc.kappa));
     st->stuck = 0;
     st->v_contact = alpha_dot;
 }
@@ -152,6 +157,150 @@ int jkr_initialize(JKRModel *m, double t0, char *msg, size_t n) {
     return JKR_OK;
 }
 
+/* --- the energy budget of a contact --------------------------------------------------------- */
+
+/* The energy terms of the contact at the state (s, v, w), in F0 alpha0: what came in (e_in when it
+ * formed, and the work of F_ext since) and where it is (the kinetic energy, the potential of the
+ * branch relative to contact formation, 8.114, and the work of damping). The equations of motion
+ * conserve 1/2 v~^2 + U~(s) + W~ - f~ alpha~(s) exactly for f~ held over a call (their first
+ * integral: d/dtau of it is v alpha~'(s) (f~ - F~ - c~ v) + U~'(s) v + c~ v^2 alpha~' - f~ alpha~' v
+ * with U~' = F~ alpha~'), so the residual in + external - kinetic - branch - damping is the
+ * integrator's error alone (and rounding). */
+typedef struct {
+    double in, external, kinetic, branch, damping;
+} Budget;
+
+static Budget budget_at(const JKRModel *m, double s, double v, double w) {
+    const double k = m->sc.kappa;
+    Budget b = {m->st.e_in, m->st.w_ext, 0.5 * v * v,
+                branch_potential(s, k) - branch_potential(m->sc.s_contact, k), w};
+    return b;
+}
+
+static double residual_of(const Budget *b) {
+    return b->in + b->external - b->kinetic - b->branch - b->damping;
+}
+
+/* The magnitude the rounding of U~(s) scales with: the sum of its terms' absolute values. */
+static double potential_magnitude(double s, double k) {
+    double s3 = s * s * s;
+    return s3 * s * (8.0 / 15.0 * s3 * s3 + 8.0 / 3.0 * k * s3 + 2.0 * k * k);
+}
+
+/* The rounding of the budget's terms: 64 ulp of their magnitudes (a few operations each). */
+static double rounding_of(const JKRModel *m, const Budget *b, double s) {
+    const double k = m->sc.kappa;
+    return 64.0 * DBL_EPSILON *
+           (fabs(b->in) + fabs(b->external) + b->kinetic + b->damping +
+            potential_magnitude(s, k) + potential_magnitude(m->sc.s_contact, k));
+}
+
+static double work_of_separation(const JKRModel *m) {
+    const double k = m->sc.kappa;
+    return branch_potential(m->sc.s_sep, k) - branch_potential(m->sc.s_contact, k);
+}
+
+/* The impact's energy, which the limit is a fraction of: max(|in|, W_s, |external|) (in dynamics
+ * max(KE, Ws)). */
+static double impact_energy(const JKRModel *m, const Budget *b) {
+    return fmax(fmax(fabs(b->in), work_of_separation(m)), fabs(b->external));
+}
+
+/* What the residual may be: a margin over the energy error the contact's solver steps admit
+ * (e_err: each step's error estimate weighed by the gradient of the first integral; since the
+ * exact flow conserves I, the residual is to first order the sum of the steps' local errors so
+ * weighed, Hairer, Lubich & Wanner, Geometric Numerical Integration, 2006, IV.1; the estimate is
+ * Dormand & Prince's embedded one, J. Comput. Appl. Math. 6, 1980) and the rounding, but never
+ * more than JKR_ENERGY_LIMIT of the impact's energy, whatever the tolerance. */
+static double energy_limit(const JKRModel *m, const Budget *b, double s) {
+    return fmin(JKR_ENERGY_MARGIN * m->st.e_err + rounding_of(m, b, s),
+                JKR_ENERGY_LIMIT * impact_energy(m, b));
+}
+
+/* What to change when a budget fails. */
+static const char *advice(const JKRModel *m, char *text, size_t n) {
+    if (m->p.rtol > JKR_RTOL_MIN)
+        snprintf(text, n, "tighten rtol (now %g)", m->p.rtol);
+    else
+        snprintf(text, n, "rtol is at its minimum (%g): the impact is beyond this integrator",
+                 m->p.rtol);
+    return text;
+}
+
+/* The budget of the contact at the state (s, v, w): JKR_ERROR with a message if it does not close
+ * to energy_limit. Checked at the end of each step in contact, and of a restored state. */
+static int budget_closes(const JKRModel *m, double s, double v, double w, char *msg, size_t n) {
+    Budget b = budget_at(m, s, v, w);
+    const double energy = m->sc.F0 * m->sc.alpha0, residual = residual_of(&b);
+    const double limit = energy_limit(m, &b, s), scale = impact_energy(m, &b);
+    char what[96];
+    if (!isfinite(m->st.e_in)) return JKR_OK; /* no budget to check: advance_contact refuses it */
+    if (isfinite(residual) && fabs(residual) <= limit) return JKR_OK;
+    snprintf(msg, n,
+             "the contact's energy budget does not close: it is off by %.3g J, %.2g of the "
+             "impact's energy %.3g J (limit %.2g); %s",
+             energy * residual, residual / scale, energy * scale, limit / scale,
+             advice(m, what, sizeof what));
+    return JKR_ERROR;
+}
+
+/* With F_ext = 0 the energy decides (8.114; Thornton & Ning, Powder Technol. 99, 1998): a pair
+ * whose energy in + external is below the work of separation W_s = U~(s_sep) - U~(s_c) cannot
+ * separate, damped or not (damping only takes energy away). Without damping too, the closed form
+ * holds: the pair separates if and only if its energy exceeds W_s, and leaves with
+ * e_n = [1 - W_s / (in + external)]^(1/2), for an impact from free flight [1 - (v_s/v)^2]^(1/2)
+ * (8.122). */
+static int unloaded(const JKRModel *m) { return m->st.f_ext == 0.0; }
+static int elastic(const JKRModel *m) {
+    return unloaded(m) && m->p.damping == JKR_DAMPING_NONE;
+}
+
+/* The speed [m/s] of a pair with the dimensionless energy e (in F0 alpha0). */
+static double speed_of(const JKRModel *m, double e) {
+    return sqrt(2.0 * fmax(e, 0.0) * m->sc.F0 * m->sc.alpha0 / m->sc.m);
+}
+
+/* A lower turning point in tension at s: by the closed form, impossible for a pair with more than
+ * W_s (up to rounding). */
+static int turning_check(const JKRModel *m, double s, double w, char *msg, size_t n) {
+    Budget b = budget_at(m, s, 0.0, w);
+    const double e = b.in + b.external, w_s = work_of_separation(m);
+    char what[96];
+    if (!elastic(m) || e - w_s <= rounding_of(m, &b, s)) return JKR_OK;
+    snprintf(msg, n,
+             "the pair turned back in tension, but by the closed form it separates (no damping, "
+             "F_ext = 0): v = %.9g m/s > v_s = %.9g m/s; %s",
+             speed_of(m, e), speed_of(m, w_s), advice(m, what, sizeof what));
+    return JKR_ERROR;
+}
+
+/* The budget at separation, at the state (s, v, w), and what only a separation can say: a pair
+ * without the energy to separate stays bound, at any tolerance. A failed budget names what it
+ * means for e_n: with no work of F_ext it bounds e_n^2 <= 1 + limit / KE_in (e_n <= 1 up to the
+ * limit), and without damping |e_n^2 - e_cf^2| <= limit / KE_in against the closed form. */
+static int separation_check(const JKRModel *m, double s, double v, double w, char *msg, size_t n) {
+    Budget b = budget_at(m, s, v, w);
+    const double e = b.in + b.external, w_s = work_of_separation(m);
+    const int impact = m->st.v_contact > 0.0 && b.external == 0.0; /* e_n is KE_out / KE_in */
+    const double e_n = m->st.v_contact > 0.0 ? fabs(v) * m->sc.V / m->st.v_contact : 0.0;
+    char what[96];
+    if (unloaded(m) && w_s - e > rounding_of(m, &b, s)) {
+        snprintf(msg, n,
+                 "the pair separated (e_n = %.3g), but by its energy it stays bound (F_ext = 0): "
+                 "v = %.9g m/s < v_s = %.9g m/s; %s",
+                 e_n, speed_of(m, e), speed_of(m, w_s), advice(m, what, sizeof what));
+        return JKR_ERROR;
+    }
+    if (budget_closes(m, s, v, w, msg, n) == JKR_OK) return JKR_OK;
+    if (impact && b.kinetic > b.in)
+        snprintf(msg + strlen(msg), n - strlen(msg),
+                 " (e_n = %.9g > 1 with no work of F_ext on the pair)", e_n);
+    else if (impact && elastic(m))
+        snprintf(msg + strlen(msg), n - strlen(msg), " (e_n = %.9g, the closed form %.9g)", e_n,
+                 sqrt(fmax(0.0, 1.0 - w_s / e)));
+    return JKR_ERROR;
+}
+
 /* --- a whole model, e.g. one read back from a serialised FMU state ------------------------- */
 
 typedef struct { const char *name; double value, low; } Bounded;
@@ -169,19 +318,44 @@ static int check_flag(const char *name, int value, char *msg, size_t n) {
 }
 
 /* What the integration keeps true, up to rounding: damping work is never negative nor more than
- * the energy dissipated in all; out of contact nothing of a contact is left; in contact the pair
- * is on the stable branch, at or above the separation point. */
+ * the energy dissipated in all; out of contact nothing of a contact is left (end_contact sets its
+ * state, time and budget to 0); in contact the pair is on the stable branch, at or above the
+ * separation point, and its energy budget closes (as at the end of every step in contact). */
 static int check_invariants(const JKRModel *m, int initialized, char *msg, size_t n) {
     const JKRState *st = &m->st;
     const double margin = 1e-12, energy = m->sc.F0 * m->sc.alpha0;
+    const struct { const char *name; double value; } contact[] = {
+        {"s", st->s}, {"v", st->v}, {"tt", st->tt}, {"w", st->w},
+        {"e_in", st->e_in}, {"w_ext", st->w_ext}, {"e_err", st->e_err}};
     if (st->w < 0.0) return bad(msg, n, "w", st->w, "the damping work must be >= 0");
-    if (!st->in_contact && st->w != 0.0)
-        return bad(msg, n, "w", st->w, "must be 0 out of contact");
+    for (size_t i = 0; !st->in_contact && i < sizeof contact / sizeof contact[0]; i++)
+        if (contact[i].value != 0.0)
+            return bad(msg, n, contact[i].name, contact[i].value, "must be 0 out of contact");
     if (st->W_damping < 0.0) return bad(msg, n, "W_damping", st->W_damping, "must be >= 0");
     if (st->W_damping > st->W_diss * (1.0 + margin) + margin * energy)
         return bad(msg, n, "W_damping", st->W_damping, "must not exceed W_diss");
     if (initialized && st->in_contact && st->s < m->sc.s_sep * (1.0 - margin))
         return bad(msg, n, "s", st->s, "must not be below the separation point in contact");
+    if (initialized && st->in_contact && st->v_contact > 0.0 &&
+        st->e_in != 0.5 * (st->v_contact / m->sc.V) * (st->v_contact / m->sc.V))
+        return bad(msg, n, "e_in", st->e_in,
+                   "must be the kinetic energy at contact formation, 1/2 (v_contact / V)^2");
+    if (initialized && st->in_contact) return budget_closes(m, st->s, st->v, st->w, msg, n);
+    return JKR_OK;
+}
+
+/* The counters and what they imply: a contact is counted when it forms (count_contact stops at
+ * INT_MAX), a bound pair is one in contact, and before the first contact nothing has been
+ * dissipated and no restitution measured. */
+static int check_counters(const JKRState *st, char *msg, size_t n) {
+    if (st->n_contacts < 0) return bad(msg, n, "n_contacts", st->n_contacts, "must be >= 0");
+    if (st->in_contact && st->n_contacts == 0)
+        return bad(msg, n, "n_contacts", 0, "must be >= 1 in contact");
+    if (st->stuck && !st->in_contact) return bad(msg, n, "stuck", 1, "must be 0 out of contact");
+    if (st->n_contacts == 0 &&
+        (st->W_diss != 0.0 || st->W_damping != 0.0 || st->e_n != 0.0 || st->v_contact != 0.0))
+        return bad(msg, n, "n_contacts", 0,
+                   "no contact yet, but W_diss, W_damping, e_n or v_contact is not 0");
     return JKR_OK;
 }
 
@@ -201,16 +375,15 @@ int jkr_check_state(const JKRModel *m, int initialized, char *msg, size_t n) {
         snprintf(msg, n, "the scales are not those of the parameters");
         return JKR_ERROR;
     }
-    if (st->n_contacts < 0) return bad(msg, n, "n_contacts", st->n_contacts, "must be >= 0");
+    if (check_counters(st, msg, n) != JKR_OK) return JKR_ERROR;
     if (initialized && !(st->h > 0.0))
         return bad(msg, n, "h", st->h, "the solver step must be > 0");
-    if (initialized && st->in_contact &&
-        !(fabs(st->tt * m->sc.T - st->t) <= 1e-9 * (fabs(st->t) + m->sc.T)))
-        return bad(msg, n, "tt", st->tt, "the contact's dimensionless time must be t / T");
     jkr_outputs(m, &o);
     const Bounded fields[] = {
         {"t", st->t, any},           {"s", st->s, 0.0},
-        {"v", st->v, any},           {"tt", st->tt, any},
+        {"v", st->v, any},           {"tt", st->tt, 0.0},
+        {"w_ext", st->w_ext, any},
+        {"e_err", st->e_err, 0.0},
         {"alpha", st->alpha, any},   {"alpha_dot", st->alpha_dot, any},
         {"h", st->h, 0.0},           {"F_ext", st->F_ext, any},
         {"f_ext", st->f_ext, any},   {"W_diss", st->W_diss, 0.0},
@@ -221,6 +394,11 @@ int jkr_check_state(const JKRModel *m, int initialized, char *msg, size_t n) {
         {"output E_kin", o.E_kin, 0.0}, {"output W_diss", o.W_diss, any},
         {"output W_damping", o.W_damping, any}};
     if (check_bounded(fields, sizeof fields / sizeof fields[0], msg, n) != JKR_OK) return JKR_ERROR;
+    /* e_in is +inf only where the potential itself overflows (an equilibrium_start under a force
+     * whose energy float64 cannot hold, which advance_contact refuses to step) */
+    if (!(isfinite(st->e_in) || (st->in_contact && st->e_in == INFINITY &&
+                                 !isfinite(branch_potential(st->s, m->sc.kappa)))))
+        return bad(msg, n, "e_in", st->e_in, "must be finite");
     return check_invariants(m, initialized, msg, n);
 }
 
@@ -248,9 +426,11 @@ static Vec axpy(Vec y, double h, const double *c, const Vec *k, int stages) {
     return y;
 }
 
-/* One step of length h from y0 (k1 = f(y0)); returns y1 and, if err != NULL, the error norm and
- * in *k_end the field at y1 (first same as last: it is the next step's k1). */
-static Vec rk_step_fsal(const JKRModel *m, Vec y0, Vec k1, double h, double *err, Vec *k_end) {
+/* One step of length h from y0 (k1 = f(y0)); returns y1 and, if err != NULL, the error norm, in
+ * *k_end the field at y1 (first same as last: it is the next step's k1) and in *error the error
+ * estimate of each component. */
+static Vec rk_step_fsal(const JKRModel *m, Vec y0, Vec k1, double h, double *err, Vec *k_end,
+                        Vec *error) {
     static const double a2[] = {1.0 / 5}, a3[] = {3.0 / 40, 9.0 / 40}, a4[] = {44.0 / 45, -56.0 / 15, 32.0 / 9},
                         a5[] = {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729},
                         a6[] = {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656},
@@ -268,6 +448,7 @@ static Vec rk_step_fsal(const JKRModel *m, Vec y0, Vec k1, double h, double *err
         k[6] = field(m, y1);
         *k_end = k[6];
         Vec ev = axpy((Vec){{0, 0, 0, 0}}, h, e, k, 7);
+        *error = ev;
         double tol = m->p.rtol, sum = 0.0, scaled[DIM];
         for (int i = 0; i < DIM; i++)
             scaled[i] = ev.y[i] / (tol + tol * fmax(fabs(y0.y[i]), fabs(y1.y[i])));
@@ -279,8 +460,18 @@ static Vec rk_step_fsal(const JKRModel *m, Vec y0, Vec k1, double h, double *err
 }
 
 static Vec rk_step(const JKRModel *m, Vec y0, Vec k1, double h, double *err) {
-    Vec unused;
-    return rk_step_fsal(m, y0, k1, h, err, &unused);
+    Vec unused, error;
+    return rk_step_fsal(m, y0, k1, h, err, &unused, &error);
+}
+
+/* The energy error one accepted step admits, from its error estimate `error` at its end y: the
+ * first integral's gradient (dI/ds = (F~ - f~) alpha~'(s), dI/dv = v, dI/dW~ = 1) times the
+ * estimate, and the rounding of the state (4 ulp of each component's share). */
+static double step_energy_error(const JKRModel *m, Vec y, Vec error) {
+    const double k = m->sc.kappa, s = y.y[0], v = y.y[1];
+    const double dI_ds = (branch_force(s, k) - m->st.f_ext) * branch_slope(s, k);
+    return fabs(dI_ds * error.y[0]) + fabs(v * error.y[1]) + fabs(error.y[3]) +
+           4.0 * DBL_EPSILON * (fabs(dI_ds * s) + v * v + fabs(y.y[3]));
 }
 
 typedef double (*Residual)(const JKRModel *m, Vec y, double target);
@@ -312,68 +503,106 @@ static double locate(const JKRModel *m, Vec y0, Vec k1, double lo, double hi, Re
     return fabs(g_lo) < fabs(g_hi) ? lo : hi;
 }
 
-/* --- the phases ----------------------------------------------------------------------------- */
+/* --- the time of one call -------------------------------------------------------------------- */
 
-static void separate(JKRModel *m, Vec y) {
-    JKRScales *sc = &m->sc;
-    JKRState *st = &m->st;
-    st->in_contact = 0;
-    st->t = y.y[2] * sc->T;
-    st->alpha = sc->alpha0 * branch_approach(y.y[0], sc->kappa);
-    st->alpha_dot = sc->V * y.y[1];
-    /* the energy stored on the branch at snap-off, relative to contact formation, is lost (8.114),
-     * and so is the work of damping in the contact */
-    double k = sc->kappa, branch = branch_potential(y.y[0], k) - branch_potential(sc->s_contact, k);
-    st->W_diss += sc->F0 * sc->alpha0 * (branch + y.y[3]);
-    st->W_damping += sc->F0 * sc->alpha0 * y.y[3];
-    st->w = 0.0;
-    st->e_n = st->v_contact > 0.0 ? fabs(st->alpha_dot) / st->v_contact : 0.0;
-    st->stuck = 0;
+/* One jkr_advance call: its start (the importer's communication point), its length h and what is
+ * left of it. The phases consume `left`, a duration; the absolute time is only reported (st.t),
+ * so its rounding at a large start time (ulp(1e8 s) = 1.5e-8 s) never reaches the integration. */
+typedef struct {
+    double start, length, left;
+} Clock;
+
+static double clock_now(const Clock *c) {
+    /* at the end of the call exactly t + h, as the importer computes its next point */
+    return c->left > 0.0 ? c->start + (c->length - c->left) : c->start + c->length;
 }
 
-enum { NONE, TIME, SEP };
+/* --- contact and separation ------------------------------------------------------------------ */
 
-static int advance_contact(JKRModel *m, double tt_end, int *event, unsigned long *work, char *msg,
-                           size_t n) {
-    JKRState *st = &m->st;
-    st->f_ext = st->F_ext / m->sc.F0; /* held over the call */
-    const double s_sep = m->sc.s_sep;
-    *event = 0;
-    if (m->sc.kappa == 0.0 && st->s <= 0.0 && st->v <= 0.0) {
-        /* Hertz contact from rest at alpha = 0: the time change is singular there (ds/dtau = 0 and
-         * dt/dtau = 0). The force vanishes like alpha^(3/2), so start with a short free flight. */
-        if (!(st->f_ext > 0.0)) { /* nothing presses: the surfaces part at rest, with no force */
-            st->in_contact = 0, st->alpha = 0.0, st->alpha_dot = 0.0, st->t = st->tt * m->sc.T;
-            *event = 1;
-            return JKR_OK;
-        }
-        double dt = fmin(1e-6, tt_end - st->tt), alpha = 0.5 * st->f_ext * dt * dt;
-        st->s = sqrt(sqrt(alpha)), st->v = st->f_ext * dt, st->tt += dt;
+/* A contact formed: counted, refused rather than a signed overflow of the counter. */
+static int count_contact(JKRState *st, char *msg, size_t n) {
+    if (st->n_contacts == INT_MAX) {
+        snprintf(msg, n, "n_contacts = %d: a further contact cannot be counted", st->n_contacts);
+        return JKR_ERROR;
     }
+    st->n_contacts++;
+    return JKR_OK;
+}
+
+/* What every end of a contact shares: its damping work joins the totals, and its own variables
+ * return to zero (jkr_check_state holds them there out of contact). */
+static void end_contact(JKRModel *m) {
+    JKRState *st = &m->st;
+    double w = m->sc.F0 * m->sc.alpha0 * st->w;
+    st->W_diss += w;
+    st->W_damping += w;
+    st->in_contact = 0, st->stuck = 0;
+    st->s = st->v = st->tt = st->w = st->e_in = st->w_ext = st->e_err = 0.0;
+}
+
+/* The contact ends at the separation state in st, once its energy budget is checked. */
+static int separate(JKRModel *m, char *msg, size_t n) {
+    const JKRScales *sc = &m->sc;
+    JKRState *st = &m->st;
+    if (separation_check(m, st->s, st->v, st->w, msg, n) != JKR_OK) return JKR_ERROR;
+    st->alpha = sc->alpha0 * branch_approach(st->s, sc->kappa);
+    st->alpha_dot = sc->V * st->v;
+    /* the energy stored on the branch at snap-off, relative to contact formation, is lost (8.114),
+     * and so is the work of damping in the contact (end_contact) */
+    st->W_diss += sc->F0 * sc->alpha0 *
+                  (branch_potential(st->s, sc->kappa) - branch_potential(sc->s_contact, sc->kappa));
+    st->e_n = st->v_contact > 0.0 ? fabs(st->alpha_dot) / st->v_contact : 0.0;
+    end_contact(m);
+    return JKR_OK;
+}
+
+/* Hertz contact from rest at alpha = 0: the time change is singular there (ds/dtau = 0 and
+ * dt/dtau = 0). The force vanishes like alpha^(3/2), so start with a short free flight; with
+ * nothing pressing, the surfaces part at rest, with no force (REST). */
+enum { NONE, TIME, SEP, REST };
+
+static int hertz_from_rest(JKRState *st, double tt_end) {
+    if (!(st->f_ext > 0.0)) return REST;
+    double dt = fmin(1e-6, tt_end - st->tt), alpha = 0.5 * st->f_ext * dt * dt;
+    st->s = sqrt(sqrt(alpha)), st->v = st->f_ext * dt, st->tt += dt;
+    return NONE;
+}
+
+/* Solver steps from the contact state until t~ = tt_end or an event (*kind: NONE, TIME, SEP).
+ * `t0` is the time at the start, for messages only. */
+static int contact_steps(JKRModel *m, double tt_end, int *kind, unsigned long *work, double t0,
+                         char *msg, size_t n) {
+    JKRState *st = &m->st;
+    const double s_sep = m->sc.s_sep, tt0 = st->tt;
     Vec k1 = field(m, (Vec){{st->s, st->v, st->tt, st->w}}), k_next;
     while (st->tt < tt_end) {
         if (++*work > JKR_STEP_BUDGET) {
             snprintf(msg, n, "the work budget of one step (%lu solver steps) is spent at t = %.17g s",
-                     JKR_STEP_BUDGET, st->t);
+                     JKR_STEP_BUDGET, t0 + (st->tt - tt0) * m->sc.T);
             return JKR_BUDGET;
         }
-        Vec y0 = {{st->s, st->v, st->tt, st->w}};
+        Vec y0 = {{st->s, st->v, st->tt, st->w}}, error;
         double h = st->h, err;
-        Vec y1 = rk_step_fsal(m, y0, k1, h, &err, &k_next);
+        Vec y1 = rk_step_fsal(m, y0, k1, h, &err, &k_next, &error);
         if (!(err <= 1.0)) {
             if (!isfinite(err)) err = 1e10;
             st->h = h * fmax(0.1, 0.9 * pow(err, -0.2));
-            if (!(st->h > 1e-300)) { snprintf(msg, n, "step size underflow at t = %g s", st->tt * m->sc.T); return JKR_ERROR; }
+            if (!(st->h > 1e-300)) {
+                snprintf(msg, n, "step size underflow at t = %.17g s",
+                         t0 + (st->tt - tt0) * m->sc.T);
+                return JKR_ERROR;
+            }
             continue;
         }
         st->steps++;
+        st->e_err += step_energy_error(m, y1, error);
         double h_next = h * (err > 0.0 ? fmin(5.0, fmax(0.2, 0.9 * pow(err, -0.2))) : 5.0);
         double theta = h;
-        int kind = NONE;
-        if (y1.y[2] >= tt_end) theta = locate(m, y0, k1, 0.0, h, res_time, tt_end), kind = TIME;
+        *kind = NONE;
+        if (y1.y[2] >= tt_end) theta = locate(m, y0, k1, 0.0, h, res_time, tt_end), *kind = TIME;
         if (y0.y[0] > s_sep && y1.y[0] <= s_sep) {
             double th = locate(m, y0, k1, 0.0, h, res_sep, 0.0);
-            if (th <= theta) theta = th, kind = SEP;
+            if (th <= theta) theta = th, *kind = SEP;
         } else if (y0.y[1] < 0.0 && y1.y[1] > 0.0) {
             /* a lower turning point inside the step: the pair may also have passed s_sep (pull-off
              * rule) and come back within it, or it is bound and turns back (stuck) */
@@ -381,22 +610,59 @@ static int advance_contact(JKRModel *m, double tt_end, int *event, unsigned long
             Vec yt = rk_step(m, y0, k1, th_turn, NULL);
             if (yt.y[0] < s_sep) {
                 double th = locate(m, y0, k1, 0.0, th_turn, res_sep, 0.0);
-                if (th <= theta) theta = th, kind = SEP;
+                if (th <= theta) theta = th, *kind = SEP;
             } else if (th_turn <= theta) {
                 st->stuck = 1;
+                if (turning_check(m, yt.y[0], yt.y[3], msg, n) != JKR_OK) return JKR_ERROR;
             }
         }
-        Vec y = kind == NONE ? y1 : rk_step(m, y0, k1, theta, NULL);
-        if (kind == TIME) y.y[2] = tt_end;
+        Vec y = *kind == NONE ? y1 : rk_step(m, y0, k1, theta, NULL);
+        if (*kind == TIME) y.y[2] = tt_end;
         /* W~ integrates eta v^2 >= 0: a step cannot lower it, only rounding could */
         st->s = y.y[0], st->v = y.y[1], st->tt = y.y[2], st->w = fmax(y.y[3], st->w);
-        st->t = st->tt * m->sc.T;
-        if (kind == NONE) st->h = h_next, k1 = k_next; /* an event changes the state: k1 then is not reused */
-        if (kind == SEP) {
-            separate(m, y);
-            *event = 1;
-            return JKR_OK;
-        }
+        if (*kind == NONE) st->h = h_next, k1 = k_next; /* an event changes the state: k1 then is not reused */
+        if (*kind == SEP) return JKR_OK;
+    }
+    return JKR_OK;
+}
+
+/* The contact phase for what is left of the call. Its time t~ counts from the contact's formation,
+ * so neither the integration nor its error control sees the absolute time. */
+static int advance_contact(JKRModel *m, Clock *clock, int *event, unsigned long *work, char *msg,
+                           size_t n) {
+    JKRState *st = &m->st;
+    const double k = m->sc.kappa, tt0 = st->tt, tt_end = tt0 + clock->left / m->sc.T;
+    const double alpha_start = branch_approach(st->s, k), t0 = clock_now(clock);
+    int kind = NONE, rc = JKR_OK;
+    st->f_ext = st->F_ext / m->sc.F0; /* held over the call */
+    *event = 0;
+    if (!isfinite(st->e_in)) {
+        snprintf(msg, n, "the contact's energy at s = %g is beyond float64: it cannot be integrated",
+                 st->s);
+        return JKR_ERROR;
+    }
+    if (k == 0.0 && st->s <= 0.0 && st->v <= 0.0) kind = hertz_from_rest(st, tt_end);
+    if (kind != REST) rc = contact_steps(m, tt_end, &kind, work, t0, msg, n);
+    /* the work of f~, constant over the call, is f~ times the change of alpha~: exact */
+    st->w_ext += st->f_ext * (branch_approach(st->s, k) - alpha_start);
+    if (rc == JKR_OK && (kind == TIME || kind == NONE)) /* at tt_end (NONE: it was there already) */
+        clock->left = 0.0;
+    else
+        clock->left = fmax(0.0, clock->left - (st->tt - tt0) * m->sc.T);
+    /* every call that leaves the pair in contact ends with its budget closed (a separation is
+     * checked by separate, and each turning point in tension against the closed form by
+     * contact_steps) */
+    if ((rc == JKR_OK || rc == JKR_BUDGET) && (kind == NONE || kind == TIME) &&
+        budget_closes(m, st->s, st->v, st->w, msg, n) != JKR_OK)
+        return JKR_ERROR;
+    if (rc != JKR_OK) return rc;
+    if (kind == REST) {
+        end_contact(m);
+        st->alpha = 0.0, st->alpha_dot = 0.0;
+        *event = 1;
+    } else if (kind == SEP) {
+        *event = 1;
+        return separate(m, msg, n);
     }
     return JKR_OK;
 }
@@ -424,41 +690,52 @@ static int contact_time(double alpha, double alpha_dot, double a, double dt, dou
     return 1;
 }
 
-static void advance_flight(JKRModel *m, double t_end, int *event) {
+/* Free flight for what is left of the call, solved exactly over that duration. */
+static int advance_flight(JKRModel *m, Clock *clock, int *event, char *msg, size_t n) {
     JKRState *st = &m->st;
-    double a = st->F_ext / m->sc.m, dt = t_end - st->t, tau;
+    double a = st->F_ext / m->sc.m, dt = clock->left, tau;
     *event = 0;
     if (contact_time(st->alpha, st->alpha_dot, a, dt, &tau)) {
+        if (count_contact(st, msg, n) != JKR_OK) return JKR_ERROR;
         double alpha_dot = st->alpha_dot + a * tau;
-        st->t += tau;
+        clock->left = fmax(0.0, dt - tau);
         st->alpha = 0.0, st->alpha_dot = alpha_dot;
         start_contact(m, m->sc.s_contact, alpha_dot); /* the force jumps to -(8/9) Fc (8.116) */
-        st->n_contacts++;
         *event = 1;
-        return;
+        return JKR_OK;
     }
     st->alpha += st->alpha_dot * dt + 0.5 * a * dt * dt;
     st->alpha_dot += a * dt;
-    st->t = t_end;
+    clock->left = 0.0;
+    return JKR_OK;
 }
 
-int jkr_advance(JKRModel *m, double t_end, int stop_at_events, char *msg, size_t n) {
+int jkr_advance(JKRModel *m, double t, double h, int stop_at_events, double *elapsed, char *msg,
+                size_t n) {
     JKRState *st = &m->st;
+    Clock clock = {t, h, h};
     unsigned long work = 0;
-    for (int events = 0; events < JKR_EVENT_BUDGET; events++) {
+    int rc, events = 0;
+    for (;;) { /* each phase ends at an event or at the end of the call */
         int event = 0;
-        if (st->in_contact) {
-            int rc = advance_contact(m, t_end / m->sc.T, &event, &work, msg, n);
-            if (rc != JKR_OK) return rc;
-        } else {
-            advance_flight(m, t_end, &event);
+        rc = st->in_contact ? advance_contact(m, &clock, &event, &work, msg, n)
+                            : advance_flight(m, &clock, &event, msg, n);
+        if (rc != JKR_OK || !event) break;
+        if (stop_at_events) {
+            rc = JKR_EVENT;
+            break;
         }
-        if (!event) { st->t = t_end; return JKR_OK; }
-        if (stop_at_events) return JKR_EVENT;
+        if (++events == JKR_EVENT_BUDGET) {
+            snprintf(msg, n,
+                     "the work budget of one step (%d contact events) is spent at t = %.17g s",
+                     JKR_EVENT_BUDGET, clock_now(&clock));
+            rc = JKR_BUDGET;
+            break;
+        }
     }
-    snprintf(msg, n, "the work budget of one step (%d contact events) is spent at t = %.17g s",
-             JKR_EVENT_BUDGET, st->t);
-    return JKR_BUDGET;
+    st->t = clock_now(&clock);
+    *elapsed = h - clock.left;
+    return rc;
 }
 
 void jkr_outputs(const JKRModel *m, JKROutputs *out) {

@@ -26,7 +26,7 @@ enum { JKR_OK = 0, JKR_EVENT = 1, JKR_BUDGET = 2, JKR_ERROR = -1 };
 
 /* The work one call of jkr_advance may do, so that an importer's doStep never hangs: solver step
  * attempts and contact events. Beyond either, jkr_advance stops at the last accepted step and
- * returns JKR_BUDGET (the state is valid there, at st.t < t_end). */
+ * returns JKR_BUDGET (the state is valid there, before the end of the step). */
 #define JKR_STEP_BUDGET 1000000UL
 #define JKR_EVENT_BUDGET 10000
 
@@ -53,9 +53,17 @@ typedef struct {
 } JKRScales;
 
 typedef struct {
-    double t;                /* time [s] */
+    /* The FMU's time [s], reported only: the integration sees durations (the communication step
+     * sizes), never this absolute value, so its digits cannot limit the contact's resolution. */
+    double t;
     int in_contact;
-    double s, v, tt, w;      /* contact state: s, dalpha~/dt~, t~ = t/T, W~ of damping in it */
+    /* contact state: s, dalpha~/dt~, t~ since this contact formed (0 there), W~ of damping in it */
+    double s, v, tt, w;
+    /* the contact's energy budget, in F0 alpha0 (jkr_model.c, the energy budget): its energy when it
+     * formed (kinetic, and potential relative to contact formation: 0 but for equilibrium_start),
+     * the work of F_ext on the pair in it (the sum of f~ dalpha~), and the energy error its solver
+     * steps admit (the sum of their error estimates' energy) */
+    double e_in, w_ext, e_err;
     double alpha, alpha_dot; /* flight state [m], [m/s] */
     double h;                /* last internal step in tau */
     double F_ext;            /* external force pressing the pair together [N], held over a step */
@@ -65,6 +73,13 @@ typedef struct {
     double W_damping;        /* [J] damping work of the contacts ended so far */
     unsigned long steps;
 } JKRState;
+
+/* The energy budget of a contact may be off by JKR_ENERGY_MARGIN times the energy error its
+ * solver steps admit (their error estimates), and by at most JKR_ENERGY_LIMIT of the impact's
+ * energy, the limit of dynamics (ENERGY_ERROR_LIMIT, dynamics/simulation/impact.py); beyond, the
+ * step fails (docs/fmu.md, Energy budget, says why these values). */
+#define JKR_ENERGY_MARGIN 10.0
+#define JKR_ENERGY_LIMIT 0.1
 
 typedef struct {
     JKRParameters p;
@@ -94,10 +109,16 @@ int jkr_check_state(const JKRModel *m, int initialized, char *msg, size_t n);
 /* Derive the scales and the initial state (at t = t0) from checked parameters and st.F_ext. */
 int jkr_initialize(JKRModel *m, double t0, char *msg, size_t n);
 
-/* Advance to t_end. With stop_at_events, return JKR_EVENT at the first contact or separation
- * (st.t is then the event time). JKR_BUDGET (with msg) when the work budget of the call is spent,
- * JKR_ERROR (with msg) if the integrator fails. */
-int jkr_advance(JKRModel *m, double t_end, int stop_at_events, char *msg, size_t n);
+/* Advance by the communication step h >= 0 from the FMU's time t (st.t, up to the importer's
+ * rounding). Only h enters the integration, never t: a contact integrates its own time, from 0 at
+ * its formation, so the same impact gives the same numbers from any start time. On return st.t is
+ * t + h, or t plus the time to where the call stopped, and *elapsed that time (h unless the call
+ * returned early). With stop_at_events, return JKR_EVENT at the first contact or separation.
+ * JKR_BUDGET (with msg) when the work budget of the call is spent; JKR_ERROR (with msg) if the
+ * integrator fails, an impact's energy budget does not close (jkr_model.c, the energy budget) or a
+ * counter would overflow. */
+int jkr_advance(JKRModel *m, double t, double h, int stop_at_events, double *elapsed, char *msg,
+                size_t n);
 
 void jkr_outputs(const JKRModel *m, JKROutputs *out);
 

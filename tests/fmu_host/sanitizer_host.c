@@ -2,7 +2,9 @@
  * (tests/test_fmu_sanitizers.py): the FMI 2.0 and 3.0 lifecycles, every function with a NULL
  * instance, NULL pointer arguments, calls in the wrong state, non-finite times and step sizes, an
  * overflowing input, FMU states saved, restored, serialised and crafted byte by byte, the work
- * budget, and many instances at once. Prints "clean" and exits 0 when every expectation holds. */
+ * budget, a contact counter restored at INT_MAX, a start time of 1e8 s, an impact whose energy
+ * budget fails at a loose tolerance, and many instances at once. Prints "clean" and exits 0 when every expectation holds. */
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -22,10 +24,12 @@ static const char *guid;
 
 enum {
     VR_TIME = 0,
+    VR_GAMMA = 9,
     VR_V0 = 10,
     VR_GAP0 = 11,
     VR_RTOL = 12,
     VR_F_EXT = 40,
+    VR_E_N = 56,
     VR_N_CONTACTS = 60,
     VR_IN_CONTACT = 70
 };
@@ -223,6 +227,75 @@ static void budget2(void) {
     EXPECT(fmi2DoStep(c, 0.0, 1000.0, fmi2True) == fmi2Error);
     EXPECT(finite_outputs2(c));
     fmi2FreeInstance(c);
+}
+
+/* A restored n_contacts of INT_MAX (found as the one aligned int reading 1 in flight after the
+ * first contact whose change is accepted): the next contact must be an error, not a signed
+ * overflow (which -fsanitize=undefined aborts on). */
+static void counter2(void) {
+    fmi2Component c =
+        fmi2Instantiate("counter2", fmi2CoSimulation, guid, "", &CALLBACKS2, fmi2False, fmi2False);
+    fmi2ValueReference gamma = VR_GAMMA, force = VR_F_EXT, n_vr = VR_N_CONTACTS,
+                       in_vr = VR_IN_CONTACT;
+    fmi2Real zero = 0.0, press = 1e-6, t = 0.0;
+    fmi2Integer n = 0;
+    fmi2Boolean in = fmi2False;
+    fmi2FMUstate state = NULL, crafted = NULL;
+    fmi2Status status = fmi2OK;
+    size_t size = 0;
+    int found = 0, k;
+    EXPECT(fmi2SetupExperiment(c, fmi2False, 0, 0, fmi2False, 0) == fmi2OK);
+    EXPECT(fmi2EnterInitializationMode(c) == fmi2OK);
+    EXPECT(fmi2SetReal(c, &gamma, 1, &zero) == fmi2OK); /* Hertz: pressed, it bounces */
+    EXPECT(fmi2ExitInitializationMode(c) == fmi2OK);
+    EXPECT(fmi2SetReal(c, &force, 1, &press) == fmi2OK);
+    for (k = 0; k < 100000 && !(n == 1 && !in); k++, t += 1e-9) {
+        EXPECT(fmi2DoStep(c, t, 1e-9, fmi2True) == fmi2OK);
+        EXPECT(fmi2GetInteger(c, &n_vr, 1, &n) == fmi2OK);
+        EXPECT(fmi2GetBoolean(c, &in_vr, 1, &in) == fmi2OK);
+    }
+    EXPECT(n == 1 && !in);
+    EXPECT(fmi2GetFMUstate(c, &state) == fmi2OK);
+    EXPECT(fmi2SerializedFMUstateSize(c, state, &size) == fmi2OK);
+    fmi2Byte *bytes = malloc(size);
+    EXPECT(fmi2SerializeFMUstate(c, state, bytes, size) == fmi2OK);
+    for (size_t at = 8; at + sizeof(int) <= size; at += sizeof(int)) { /* the fields are aligned */
+        int value, max = INT_MAX;
+        memcpy(&value, bytes + at, sizeof value);
+        if (value != 1) continue;
+        memcpy(bytes + at, &max, sizeof max);
+        if (fmi2DeSerializeFMUstate(c, bytes, size, &crafted) == fmi2OK) found++;
+        memcpy(bytes + at, &value, sizeof value);
+    }
+    EXPECT(found == 1 && fmi2SetFMUstate(c, crafted) == fmi2OK);
+    EXPECT(fmi2GetInteger(c, &n_vr, 1, &n) == fmi2OK && n == INT_MAX);
+    for (k = 0; k < 100000 && status == fmi2OK; k++, t += 1e-9)
+        status = fmi2DoStep(c, t, 1e-9, fmi2True);
+    EXPECT(status == fmi2Error && finite_outputs2(c));
+    EXPECT(fmi2GetInteger(c, &n_vr, 1, &n) == fmi2OK && n == INT_MAX);
+    EXPECT(fmi2FreeFMUstate(c, &crafted) == fmi2OK && fmi2FreeFMUstate(c, &state) == fmi2OK);
+    free(bytes);
+    fmi2FreeInstance(c);
+}
+
+/* The default impact from t0 = 1e8 s: the same variables as from 0, bit for bit, but for the time
+ * (only the step sizes reach the integration). */
+static void start_time2(void) {
+    fmi2Real r0[N_REALS], r8[N_REALS];
+    const double starts[2] = {0.0, 1e8};
+    for (int i = 0; i < 2; i++) {
+        fmi2Component c = fmi2Instantiate("start2", fmi2CoSimulation, guid, "", &CALLBACKS2,
+                                          fmi2False, fmi2False);
+        EXPECT(fmi2SetupExperiment(c, fmi2False, 0, starts[i], fmi2False, 0) == fmi2OK);
+        EXPECT(fmi2EnterInitializationMode(c) == fmi2OK);
+        EXPECT(fmi2ExitInitializationMode(c) == fmi2OK);
+        for (int k = 0; k < 120; k++)
+            EXPECT(fmi2DoStep(c, starts[i] + k * 1e-9, 1e-9, fmi2True) == fmi2OK);
+        EXPECT(fmi2GetReal(c, REALS, N_REALS, i ? r8 : r0) == fmi2OK);
+        fmi2FreeInstance(c);
+    }
+    for (size_t i = 0; i < N_REALS; i++) /* all but the time itself */
+        EXPECT(REALS[i] == VR_TIME || memcmp(&r0[i], &r8[i], sizeof r0[i]) == 0);
 }
 
 /* --- FMI 3.0 ---------------------------------------------------------------------------------- */
@@ -447,6 +520,28 @@ static void budget3(void) {
     fmi3FreeInstance(c);
 }
 
+/* A bound pair at 0.97 v_s (the default v0 is 2 v_s) with rtol = 1e-4 and steps of 1 us: its
+ * integration lets it escape, which the separation's energy check turns into an error, with the
+ * state kept. */
+static void loose3(void) {
+    fmi3Instance c = fmi3InstantiateCoSimulation("loose3", guid, NULL, 0, 0, 0, 0, NULL, 0, NULL,
+                                                 logger3, NULL);
+    fmi3ValueReference vr[2] = {VR_V0, VR_RTOL}, e_vr = VR_E_N;
+    fmi3Float64 values[2], last, e_n = -1;
+    fmi3Boolean event, stop, early;
+    fmi3Status status = fmi3OK;
+    EXPECT(fmi3EnterInitializationMode(c, fmi3False, 0, 0, fmi3False, 0) == fmi3OK);
+    EXPECT(fmi3GetFloat64(c, vr, 1, values, 1) == fmi3OK);
+    values[0] *= 0.97 / 2.0, values[1] = 1e-4;
+    EXPECT(fmi3SetFloat64(c, vr, 2, values, 2) == fmi3OK);
+    EXPECT(fmi3ExitInitializationMode(c) == fmi3OK);
+    for (int k = 0; k < 5 && status == fmi3OK; k++)
+        status = fmi3DoStep(c, k * 1e-6, 1e-6, fmi3True, &event, &stop, &early, &last);
+    EXPECT(status == fmi3Error && finite_outputs3(c));
+    EXPECT(fmi3GetFloat64(c, &e_vr, 1, &e_n, 1) == fmi3OK && e_n == 0.0);
+    fmi3FreeInstance(c);
+}
+
 /* --- many instances at once ------------------------------------------------------------------- */
 
 static void many_instances(void) {
@@ -495,10 +590,13 @@ int main(int argc, char **argv) {
     bad_calls2();
     states2();
     budget2();
+    counter2();
+    start_time2();
     null_instance3();
     bad_calls3();
     states3();
     budget3();
+    loose3();
     many_instances();
     EXPECT(errors_logged > 20); /* refusals are logged, even with logging off */
     if (failures) {
