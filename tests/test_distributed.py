@@ -182,9 +182,7 @@ def test_a_workers_error_reaches_the_caller_and_leaves_nothing_running(client):
 
 @pytest.mark.slow
 def test_workers_on_other_code_are_refused_before_any_work(client, monkeypatch):
-    from dynamics.app import chunks
-
-    monkeypatch.setattr(chunks, "code_version", lambda: "another version")
+    monkeypatch.setattr(distributed, "code_version", lambda: "another version")  # this process's
     with pytest.raises(InputError, match="other code or library versions"):
         distributed.check_workers(client)
 

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, TypeVar
 import numpy as np
 
 from ..physics.validation import InputError
-from . import executor
+from . import executor, provenance
 from .provenance import code_version
 
 if TYPE_CHECKING:
@@ -75,12 +75,17 @@ def check_workers(client: Client) -> None:
             f"the Dask cluster at {client.scheduler.address} has no worker (waited "
             f"{CONNECT_TIMEOUT} s); start one with `dask worker ADDRESS`"
         ) from None
-    theirs = set(client.run(code_version).values())
+    theirs = set(client.run(_worker_code_version).values())
     if theirs != {code_version()}:
         raise InputError(
             "the Dask workers run other code or library versions than this process "
             f"({len(theirs)} distinct): install the same jkr-impact, JAX and NumPy on every worker"
         )
+
+
+def _worker_code_version() -> str:
+    """What :func:`check_workers` runs on each worker: that worker's own code version."""
+    return provenance.code_version()
 
 
 def map_chunks(

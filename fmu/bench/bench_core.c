@@ -23,7 +23,9 @@ int main(void) {
         jkr_default_parameters(&m.p);
         m.p.rtol = rtol, m.p.separation = rule, m.p.v0 = v[i], m.p.gap0 = 0.0;
         m.st.F_ext = 0.0;
-        if (jkr_initialize(&m, 0.0, msg, sizeof msg) != JKR_OK || jkr_advance(&m, 1.0, 1, msg, sizeof msg) == JKR_ERROR) {
+        double elapsed;
+        if (jkr_initialize(&m, 0.0, msg, sizeof msg) != JKR_OK ||
+            jkr_advance(&m, 0.0, 1.0, 1, &elapsed, msg, sizeof msg) == JKR_ERROR) {
             fprintf(stderr, "%s\n", msg);
             return 2;
         }
