@@ -416,10 +416,12 @@ def _raise_for_status(
 def _check_approach_time(gap: float, v: np.ndarray) -> None:
     """InputError unless the free flight over ``gap`` takes a time within
     :data:`dynamics.physics.scaling.NORMAL` at every speed ``v`` (> 0): every event time of a
-    result is that time plus a contact's, and must be a number, not inf."""
-    with np.errstate(over="ignore"):
-        slowest = float(np.min(v))
-        flight = gap / slowest
+    result is that time plus a contact's, and must be a number, not inf. (Plain floats: this runs
+    on every call, and most calls have no gap at all.)"""
+    if gap == 0.0:
+        return
+    slowest = float(v[0]) if v.size == 1 else float(np.min(v))
+    flight = gap / slowest  # (a float quotient overflows to inf without a warning)
     if not flight <= NORMAL[1]:
         raise check.InputError(
             f"gap = {gap:.6g} m is out of range at v_impact = {slowest:.6g} m/s: the approach "
