@@ -198,3 +198,53 @@ def test_a_cluster_without_workers_is_refused(monkeypatch):
     ):
         with pytest.raises(InputError, match="has no worker"):
             distributed.check_workers(c)
+
+
+_EDITED = """
+import dataclasses, os
+from dynamics.app import sweep
+from dynamics.engine import provenance
+
+def halved(*args, **kwargs):  # the issue's edit: e_n halved
+    result = simulate_impacts(*args, **kwargs)
+    return dataclasses.replace(result, e_n=result.e_n * 0.5)
+
+try:  # the first worker to start runs other code; the others run this package as it is
+    os.close(os.open({claim!r}, os.O_CREAT | os.O_EXCL))
+except FileExistsError:
+    pass
+else:
+    provenance.code_version = lambda: "an edited module"
+    simulate_impacts, sweep.simulate_impacts = sweep.simulate_impacts, halved
+"""
+
+
+@pytest.mark.slow
+def test_a_worker_on_other_code_gets_its_chunks_refused_and_recomputed(tmp_path, monkeypatch):
+    """A worker that runs other code and was not there for the start check (as one that joins
+    mid-run): each result it computes is refused and recomputed in this process, it is retired
+    with one warning, and the sweep's files are those of a run on this process alone."""
+    from distributed import Client, LocalCluster
+
+    preload = tmp_path / "edited.py"
+    preload.write_text(_EDITED.format(claim=str(tmp_path / "claimed")))
+    s = scene(num=6000, chunk=1024, requests='["verification"]')
+    sweep.run_sweep(s, tmp_path / "local", progress=False)
+    monkeypatch.setattr(distributed, "check_workers", lambda client: None)  # (joined after it)
+    with (
+        LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            preload=[str(preload)],
+        ) as cluster,
+        Client(cluster) as c,
+    ):
+        c.wait_for_workers(2)
+        versions = set(c.run(distributed._worker_code_version).values())
+        assert len(versions) == 2 and "an edited module" in versions
+        with pytest.warns(distributed.OtherCodeWarning, match="runs other code"):
+            remote = sweep.run_sweep(s, tmp_path / "remote", progress=False, client=c)
+        assert len(c.scheduler_info()["workers"]) == 1  # the edited one retired
+    assert remote.computed == 6 and _files(tmp_path / "remote") == _files(tmp_path / "local")

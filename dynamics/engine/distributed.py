@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import uuid
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, TypeVar
 
@@ -101,7 +102,8 @@ def map_chunks(
         return iter(())
     check_workers(client)
     shared = client.scatter(scene, broadcast=True)
-    return _windowed(client, function, [(shared, index, size) for index in indices], "chunk")
+    tasks = [(shared, index, size) for index in indices]
+    return _windowed(client, function, tasks, "chunk", [(scene, index, size) for index in indices])
 
 
 def run_chunks(
@@ -146,21 +148,34 @@ def _run_blocks(
 
 
 def _windowed(
-    client: Client, function: Callable[..., R], tasks: list[tuple], name: str
+    client: Client,
+    function: Callable[..., R],
+    tasks: list[tuple],
+    name: str,
+    here: list[tuple] | None = None,
 ) -> Iterator[tuple[int, R]]:
     """``(i, function(*tasks[i]))`` in the order they finish, with at most IN_FLIGHT tasks a worker
-    thread submitted at a time."""
+    thread submitted at a time. ``here``: each task's arguments as they are in this process (where
+    ``tasks`` hold futures of scattered data), for a task computed here instead.
+
+    Every result comes with the code version of the worker that computed it (:func:`_stamped`),
+    checked against this process's: a worker that runs other code (one that joined after
+    :func:`check_workers`, or whose installation changed) has its result refused and recomputed
+    here, and is retired from the cluster, with one :class:`OtherCodeWarning` a worker. A result
+    is never filed under a key of code that did not compute it."""
     from distributed import as_completed
 
     run = uuid.uuid4().hex[:12]
     pending = iter(enumerate(tasks))
     futures: dict = {}
     finished = as_completed()
+    ours = code_version()
 
     def submit() -> None:
         item = next(pending, None)
         if item is not None:
-            future = client.submit(function, *item[1], key=f"jkr-impact-{name}-{run}-{item[0]}")
+            key = f"jkr-impact-{name}-{run}-{item[0]}"
+            future = client.submit(_stamped, function, *item[1], key=key)
             futures[future] = item[0]
             finished.add(future)
 
@@ -169,10 +184,47 @@ def _windowed(
             submit()
         for future in finished:
             index = futures.pop(future)
-            value = future.result()  # a worker's exception is raised here, with its message
+            version, worker, value = future.result()  # a worker's exception is raised here
             future.release()
+            if version != ours:
+                _refuse(client, worker)
+                value = function(*(here or tasks)[index])
             submit()
             yield index, value
     finally:  # an error, or a caller that stops early: nothing of this run left on the cluster
         if futures:
             client.cancel(list(futures))
+
+
+class OtherCodeWarning(UserWarning):
+    """A Dask worker runs other code or library versions than this process: its results are
+    refused (and computed here) and it is retired from the cluster."""
+
+
+def _stamped(function: Callable[..., R], *args) -> tuple[str, str, R]:
+    """On a worker: the code version of this worker, its address, and ``function(*args)``."""
+    from distributed import get_worker  # (on a worker: distributed is imported there)
+
+    return provenance.code_version(), get_worker().address, function(*args)
+
+
+def _refuse(client: Client, worker: str) -> None:
+    """Retire ``worker``, which computed a result with other code, warning once for it."""
+    if worker in _refused:
+        return
+    _refused.add(worker)
+    warnings.warn(
+        f"the Dask worker {worker} runs other code or library versions than this process (code "
+        f"version {code_version()[:12]}…): its results are refused and computed here, and it is "
+        "retired from the cluster; install the same jkr-impact, JAX and NumPy on every worker",
+        OtherCodeWarning,
+        stacklevel=4,
+    )
+    try:
+        client.retire_workers([worker], close_workers=True)
+    except Exception:  # (already gone: nothing more to take from it)
+        pass
+
+
+#: Workers found running other code, in this process: each is warned of once.
+_refused: set[str] = set()
