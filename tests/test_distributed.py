@@ -9,7 +9,7 @@ import pytest
 
 from dynamics import cli
 from dynamics.app import sweep
-from dynamics.engine import distributed
+from dynamics.engine import distributed, provenance
 from dynamics.physics.results import BATCH_LEVEL, ImpactResult
 from dynamics.physics.validation import InputError
 from dynamics.simulation.impact import simulate_impacts
@@ -182,7 +182,8 @@ def test_a_workers_error_reaches_the_caller_and_leaves_nothing_running(client):
 
 @pytest.mark.slow
 def test_workers_on_other_code_are_refused_before_any_work(client, monkeypatch):
-    monkeypatch.setattr(distributed, "code_version", lambda: "another version")  # this process's
+    # this process's alone: the workers are processes of their own
+    monkeypatch.setattr(provenance, "code_version", lambda: "another version")
     with pytest.raises(InputError, match="other code or library versions"):
         distributed.check_workers(client)
 

@@ -131,11 +131,7 @@ def force_approach(
         jumps = [(0.0, c.F_contact)] + ([] if r.stuck else [(r.alpha_end, tr.Fn[on][-1])])
         for x, y in jumps:  # the force jumps at contact (0 to -8/9 Fc) and at separation (to 0)
             ax.plot([x / -c.alpha_s] * 2, [0.0, y / c.Fc], ls="--", lw=0.8, color=line.get_color())
-    for name, x, y in (("A", 0.0, c.F_contact), ("S", c.alpha_s, c.F_s), ("C", c.alpha_c, -c.Fc)):
-        ax.plot(x / -c.alpha_s, y / c.Fc, "ko", ms=4)
-        ax.annotate(name, (x / -c.alpha_s, y / c.Fc), textcoords="offset points", xytext=(6, -10))
-    ax.axhline(0.0, color="k", lw=0.5)
-    ax.axvline(0.0, color="k", lw=0.5)
+    _branch_points(ax, c)
     ax.set(
         xlabel=r"approach $\alpha/|\alpha_s|$",
         ylabel=r"force $F_n/F_c$",
@@ -414,15 +410,22 @@ def seed_figures(pair: Pair, A: float, separation: str, out: Path) -> list[Path]
     return paths
 
 
-def _branch_only(pair: Pair, c: JKRConstants, path: Path) -> None:
-    a = np.linspace(c.a_s, 1.6 * c.a0, 500)
-    fig, ax = _figure(ONE_PANEL)
-    ax.plot(jkr.approach(pair, a) / -c.alpha_s, jkr.force(pair, a) / c.Fc, lw=2)
+def _branch_points(ax: Any, c: JKRConstants) -> None:
+    """The named points of the branch on force–approach axes scaled by |alpha_s| and Fc: A,
+    contact at alpha = 0; S, the end of the stable branch; C, pull-off (Fig. 8.21); and the axes
+    through the origin."""
     for name, x, y in (("A", 0.0, c.F_contact), ("S", c.alpha_s, c.F_s), ("C", c.alpha_c, -c.Fc)):
         ax.plot(x / -c.alpha_s, y / c.Fc, "ko", ms=4)
         ax.annotate(name, (x / -c.alpha_s, y / c.Fc), textcoords="offset points", xytext=(6, -10))
     ax.axhline(0.0, color="k", lw=0.5)
     ax.axvline(0.0, color="k", lw=0.5)
+
+
+def _branch_only(pair: Pair, c: JKRConstants, path: Path) -> None:
+    a = np.linspace(c.a_s, 1.6 * c.a0, 500)
+    fig, ax = _figure(ONE_PANEL)
+    ax.plot(jkr.approach(pair, a) / -c.alpha_s, jkr.force(pair, a) / c.Fc, lw=2)
+    _branch_points(ax, c)
     ax.set(
         xlabel=r"$\alpha/|\alpha_s|$",
         ylabel=r"$F_n/F_c$",

@@ -23,7 +23,6 @@ import numpy as np
 
 from ..physics.validation import InputError
 from . import executor, provenance
-from .provenance import code_version
 
 if TYPE_CHECKING:
     from distributed import Client
@@ -77,7 +76,7 @@ def check_workers(client: Client) -> None:
             f"{CONNECT_TIMEOUT} s); start one with `dask worker ADDRESS`"
         ) from None
     theirs = set(client.run(_worker_code_version).values())
-    if theirs != {code_version()}:
+    if theirs != {provenance.code_version()}:
         raise InputError(
             "the Dask workers run other code or library versions than this process "
             f"({len(theirs)} distinct): install the same jkr-impact, JAX and NumPy on every worker"
@@ -169,7 +168,7 @@ def _windowed(
     pending = iter(enumerate(tasks))
     futures: dict = {}
     finished = as_completed()
-    ours = code_version()
+    ours = provenance.code_version()
 
     def submit() -> None:
         item = next(pending, None)
@@ -215,8 +214,9 @@ def _refuse(client: Client, worker: str) -> None:
     _refused.add(worker)
     warnings.warn(
         f"the Dask worker {worker} runs other code or library versions than this process (code "
-        f"version {code_version()[:12]}…): its results are refused and computed here, and it is "
-        "retired from the cluster; install the same jkr-impact, JAX and NumPy on every worker",
+        f"version {provenance.code_version()[:12]}…): its results are refused and computed here, "
+        "and it is retired from the cluster; install the same jkr-impact, JAX and NumPy on every "
+        "worker",
         OtherCodeWarning,
         stacklevel=4,
     )

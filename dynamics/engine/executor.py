@@ -144,11 +144,6 @@ def use_fast_path() -> None:
     _loaded.clear()
 
 
-def public_path() -> str | None:
-    """Why this process runs its programs along the public path, or None (the fast path)."""
-    return _public[0] if _public else None
-
-
 #: The reason this process runs on the public path; empty on the fast path.
 _public: list[str] = []
 

@@ -235,14 +235,9 @@ def one_kernel_helps() -> bool:
     return target().settings["client"] == "own-cpu"
 
 
-def compile_program(function, shapes: Sequence[tuple[int, ...]], **static) -> Executable:
-    """``function`` (a ``jax.jit`` with ``static`` arguments) of float64 arrays of ``shapes``,
-    traced in float64 and compiled for :func:`target`."""
-    return compile_module(lower(function, shapes, **static), shapes)
-
-
 def lower(function, shapes: Sequence[tuple[int, ...]], **static) -> str:
-    """The StableHLO text of ``function`` (as in :func:`compile_program`), traced in float64."""
+    """The StableHLO text of ``function`` (a ``jax.jit`` with ``static`` arguments) of float64
+    arrays of ``shapes``, traced in float64."""
     jax = jax_module()
     with float64():
         lowered = function.lower(*(jax.ShapeDtypeStruct(s, np.float64) for s in shapes), **static)
