@@ -316,13 +316,16 @@ def check_layouts(args):
 def test_events_are_located_to_rounding_even_at_loose_tolerance(silica_pair, rule):
     """At rtol 1e-4 the event searches converge in their wide brackets, so the energy error of slow,
     sticking impacts and fast rebounds is the solver's own, of the order of its tolerance (an
-    unconverged maximum compression, where v is set to 0, would drop kinetic energy)."""
-    v = jkr.sticking_velocity(silica_pair, rule) * np.concatenate(
-        [np.geomspace(0.3, 0.9999, 40), np.geomspace(1.0001, 1e4, 40)]
-    )
-    r = simulate_impacts(silica_pair, v, rtol=1e-4, atol=1e-4, separation=rule)
+    unconverged maximum compression, where v is set to 0, would drop kinetic energy). A pair within
+    1e-4 of v_s may escape at this tolerance: that is a failure of its energy budget, not a result
+    (issue 26, item 3)."""
+    ratios = np.concatenate([np.geomspace(0.3, 0.9999, 40), np.geomspace(1.0001, 1e4, 40)])
+    v = jkr.sticking_velocity(silica_pair, rule) * ratios
+    r = simulate_impacts(silica_pair, v, rtol=1e-4, atol=1e-4, separation=rule, throw=False)
+    ok = r.status == "ok"
+    assert np.all(ok | ((r.status == "energy_not_conserved") & (np.abs(ratios - 1) <= 1e-4)))
     kinetic = 0.5 * silica_pair.m_eff * v**2
-    assert np.max(np.abs(r.energy_drift) / kinetic) < 1e-2
+    assert np.max(np.abs(r.energy_drift[ok]) / kinetic[ok]) < 1e-2
 
 
 @pytest.mark.slow

@@ -13,10 +13,21 @@ import numpy.typing as npt
 
 from ..numerics.status import Status, message
 from ..physics.results import ImpactResult
+from ..physics.validation import InputError
 from .scene import Scene
 
 #: The status of an impact whose integration ended on its events.
 OK = Status.ok.name
+
+
+class Stopped(InputError):
+    """A run stopped before its output was in place (a full disk, a lost Dask cluster), its
+    output folder as it was; ``resumable``: its finished chunks are kept, and the same command
+    resumes it (the command line names it)."""
+
+    def __init__(self, text: str, resumable: bool = False):
+        super().__init__(text)
+        self.resumable = resumable
 
 
 def succeeded(status: npt.ArrayLike | None, size: int) -> np.ndarray:

@@ -30,6 +30,7 @@ enters another filesystem.
 from __future__ import annotations
 
 import ctypes
+import errno
 import fcntl
 import json
 import os
@@ -58,9 +59,11 @@ class OutputFolder:
 
     def __init__(self, path: str | os.PathLike):
         self.given = str(path)
-        # a symlink: replace the folder it points to, keep the link
-        self.path = Path(path).resolve()
-        _refuse_unreplaceable(self.path, self.given)
+        try:  # a symlink: replace the folder it points to, keep the link
+            self.path = Path(path).resolve()
+            _refuse_unreplaceable(self.path, self.given)
+        except (OSError, RuntimeError) as exc:  # (RuntimeError: a symlink loop, Python < 3.13)
+            raise InputError(f"out = {self.given!r} cannot be used: {unusable(exc)}") from None
         self.staging: Path | None = None
         self._old: Path | None = None
         self._claim: int | None = None
@@ -78,12 +81,18 @@ class OutputFolder:
         except OSError as exc:
             self.discard()
             raise InputError(
-                f"out = {str(self.path)!r} cannot be written ({exc.strerror or exc}); give a "
-                "writable folder"
+                f"out = {str(self.path)!r} cannot be written: {unusable(exc)}"
             ) from None
         except BaseException:
             self.discard()
             raise
+
+    def write_failed(self, exc: OSError) -> str:
+        """What a run says when writing its files into the staging folder failed with ``exc``."""
+        return (
+            f"out = {self.given!r}: the run's files could not be written: {unusable(exc)} "
+            f"({self.given} is as it was)"
+        )
 
     def commit(self) -> None:
         """Put the staged files at ``path``, replacing what was there as a whole, and remove the
@@ -210,6 +219,22 @@ def _mark(staging: Path) -> None:
         "only while the folder holds these files and nothing else",
     }
     (staging / MARKER).write_text(json.dumps(about, indent=1) + "\n", encoding="utf-8")
+
+
+def unusable(exc: OSError | RuntimeError) -> str:
+    """Why a path cannot be written, in words, and what to do: for the errors a file system gives
+    (a full disk, a name too long, a symlink loop, no permission, ...)."""
+    if isinstance(exc, RuntimeError) or exc.errno == errno.ELOOP:
+        return "it is a loop of symbolic links; give a folder path"
+    advice = {
+        errno.ENOSPC: "no space is left on its file system; free some space or give a folder on "
+        "another file system",
+        errno.EDQUOT: "the disk quota there is spent; free some space or give another folder",
+        errno.ENAMETOOLONG: "its name, or one of its folders' names, is longer than the file "
+        "system allows; give a shorter path",
+        errno.EROFS: "its file system is read-only; give a writable folder",
+    }.get(exc.errno or 0)
+    return advice or f"{exc.strerror or exc}; give a writable folder"
 
 
 def _refuse_unreplaceable(path: Path, given: str) -> None:

@@ -14,9 +14,12 @@ collected, and the caller's memory, stay bounded however long the sweep.
 from __future__ import annotations
 
 import functools
+import socket
+import time
 import uuid
 import warnings
 from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import CancelledError
 from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
@@ -37,20 +40,33 @@ IN_FLIGHT = 2
 #: Impacts a task of :func:`run_chunks` (16 calls of the wide program,
 #: dynamics.engine.executor.WIDE).
 BATCH_CHUNK = 8192
-#: Seconds to wait for a scheduler to answer.
-CONNECT_TIMEOUT = 20
+#: Seconds to wait for a scheduler to answer (its TCP connection and its first message), and for a
+#: cluster to have a worker.
+CONNECT_TIMEOUT = 10
+#: The schemes of a scheduler's address that a run can use, and the one a bare HOST:PORT has.
+SCHEMES = ("tcp",)
+#: A scheduler's port where the address names none (Dask's default).
+DEFAULT_PORT = 8786
+#: What a Dask scheduler's first message (its handshake) holds: a run waits for it, no longer than
+#: CONNECT_TIMEOUT, before it hands the address to Dask (whose client waits for ever on a listener
+#: that never speaks).
+HANDSHAKE = b"pickle-protocol"
 
 
 def connect(address: str) -> Client:
-    """A client of the scheduler at ``address`` (e.g. ``tcp://host:8786``), or InputError."""
+    """A client of the scheduler at ``address`` (``tcp://host:8786``, or ``host:8786``), or
+    InputError: for a scheme other than :data:`SCHEMES`, an address where nothing listens, or a
+    listener that has not sent a Dask scheduler's handshake within CONNECT_TIMEOUT seconds."""
     try:
         from distributed import Client
     except ImportError:
         raise InputError(
             "--scheduler needs Dask distributed: pip install 'jkr-impact[sweep]'"
         ) from None
+    host, port = _endpoint(address)
+    _expect_scheduler(address, host, port)
     try:
-        client = Client(address, timeout=CONNECT_TIMEOUT)
+        client = Client(f"tcp://{host}:{port}", timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(
             f"--scheduler {address!r}: no Dask scheduler answered there ({exc}); give the "
@@ -62,6 +78,54 @@ def connect(address: str) -> Client:
         client.close()
         raise
     return client
+
+
+def _endpoint(address: str) -> tuple[str, int]:
+    """The host and port of a scheduler's address, or InputError naming what is accepted."""
+    scheme, sep, rest = address.partition("://")
+    if not sep:
+        scheme, rest = "tcp", address
+    accepted = f"accepted: {', '.join(f'{s}://HOST:PORT' for s in SCHEMES)} or HOST:PORT"
+    if scheme.lower() not in SCHEMES:
+        raise InputError(
+            f"--scheduler {address!r}: the scheme {scheme + '://'!r} is not supported; {accepted}"
+        )
+    host, colon, port = rest.rstrip("/").rpartition(":")
+    if not colon:
+        host, port = rest.rstrip("/"), str(DEFAULT_PORT)
+    host = host.strip("[]")  # an IPv6 address in brackets
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise InputError(f"--scheduler {address!r} is not a scheduler's address; {accepted}")
+    return host, int(port)
+
+
+def _expect_scheduler(address: str, host: str, port: int) -> None:
+    """InputError unless a Dask scheduler's handshake comes from host:port within
+    CONNECT_TIMEOUT seconds (a scheduler sends it as soon as it accepts a connection)."""
+    deadline = time.monotonic() + CONNECT_TIMEOUT
+    heard = b""
+    try:
+        with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT) as probe:
+            while HANDSHAKE not in heard and len(heard) < 4096:
+                probe.settimeout(max(deadline - time.monotonic(), 0.001))
+                data = probe.recv(4096)
+                if not data:
+                    break
+                heard += data
+    except TimeoutError:
+        pass
+    except OSError as exc:
+        raise InputError(
+            f"--scheduler {address!r}: no Dask scheduler answered there ({exc.strerror or exc}); "
+            "give the address a `dask scheduler` prints, e.g. tcp://host:8786"
+        ) from None
+    if HANDSHAKE not in heard:
+        said = f"it sent {heard[:40]!r}" if heard else "it said nothing"
+        raise InputError(
+            f"--scheduler {address!r}: what listens there is not a Dask scheduler ({said} within "
+            f"{CONNECT_TIMEOUT} s); give the address a `dask scheduler` prints, e.g. "
+            "tcp://host:8786"
+        )
 
 
 def check_workers(client: Client) -> None:
@@ -162,12 +226,10 @@ def _windowed(
     :func:`check_workers`, or whose installation changed) has its result refused and recomputed
     here, and is retired from the cluster, with one :class:`OtherCodeWarning` a worker. A result
     is never filed under a key of code that did not compute it."""
-    from distributed import as_completed
-
+    lost_errors = _lost_errors()
     run = uuid.uuid4().hex[:12]
     pending = iter(enumerate(tasks))
     futures: dict = {}
-    finished = as_completed()
     ours = provenance.code_version()
 
     def submit() -> None:
@@ -176,23 +238,84 @@ def _windowed(
             key = f"jkr-impact-{name}-{run}-{item[0]}"
             future = client.submit(_stamped, function, *item[1], key=key)
             futures[future] = item[0]
-            finished.add(future)
 
     try:
         for _ in range(IN_FLIGHT * max(1, sum(client.nthreads().values()))):
             submit()
-        for future in finished:
-            index = futures.pop(future)
-            version, worker, value = future.result()  # a worker's exception is raised here
-            future.release()
-            if version != ours:
-                _refuse(client, worker)
-                value = function(*(here or tasks)[index])
-            submit()
-            yield index, value
+        while futures:
+            for future in _finished(client, futures):
+                index = futures.pop(future)
+                try:
+                    version, worker, value = future.result()  # a worker's exception is raised here
+                except lost_errors:  # (by Dask, not by this run: its scheduler went away)
+                    raise _lost(client) from None
+                future.release()
+                if version != ours:
+                    _refuse(client, worker)
+                    value = function(*(here or tasks)[index])
+                submit()
+                yield index, value
     finally:  # an error, or a caller that stops early: nothing of this run left on the cluster
         if futures:
             client.cancel(list(futures))
+
+
+#: Seconds between looks at the cluster while no result comes back.
+WATCH = 1.0
+
+
+class ClusterLost(InputError):
+    """The Dask scheduler went away during a run, or the cluster has had no worker for
+    CONNECT_TIMEOUT seconds (all of them killed): nothing would ever come back."""
+
+
+def _finished(client: Client, futures: dict) -> list:
+    """The futures of ``futures`` that are done, waiting for at least one; ClusterLost where the
+    scheduler is gone or the cluster has had no worker for CONNECT_TIMEOUT seconds."""
+    from distributed import wait
+
+    lost_errors = _lost_errors()
+    without_workers = None
+    while True:
+        try:
+            done, _ = wait(list(futures), timeout=WATCH, return_when="FIRST_COMPLETED")
+        except TimeoutError:  # (distributed's wait raises it where none finished in time)
+            done = set()
+        except lost_errors:  # (by Dask, not by this run: its scheduler went away)
+            raise _lost(client) from None
+        if done:
+            return list(done)
+        if client.status not in ("running", "connecting"):
+            raise ClusterLost(f"the Dask scheduler at {_address(client)} is gone")
+        if client.scheduler_info().get("workers"):
+            without_workers = None
+        elif without_workers is None:
+            without_workers = time.monotonic()
+        elif time.monotonic() - without_workers > CONNECT_TIMEOUT:
+            raise ClusterLost(
+                f"the Dask cluster at {_address(client)} has had no worker for "
+                f"{CONNECT_TIMEOUT} s (all gone)"
+            )
+
+
+def _lost_errors() -> tuple[type[BaseException], ...]:
+    """What Dask raises for a future whose scheduler went away: its tasks cancelled, or the
+    connection closed (an OSError, told apart from a worker's own error by its type)."""
+    from distributed.comm import CommClosedError
+
+    return (CancelledError, CommClosedError)
+
+
+def _lost(client: Client) -> ClusterLost:
+    return ClusterLost(
+        f"the Dask cluster at {_address(client)} lost this run's tasks: its scheduler, or its "
+        "workers, went away"
+    )
+
+
+def _address(client: Client) -> str:
+    scheduler = getattr(client, "scheduler", None)
+    return str(getattr(scheduler, "address", None) or "its address")
 
 
 class OtherCodeWarning(UserWarning):

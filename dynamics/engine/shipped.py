@@ -31,6 +31,8 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import re
+import warnings
 import zlib
 from pathlib import Path
 
@@ -65,8 +67,7 @@ def key(described: dict) -> str:
 def find(described: dict) -> dict | None:
     """The index's entry (``file``, ``sha256``) of the shipped trace of the program ``described``,
     or None if none is shipped for it."""
-    listed = _index().get(key(described))
-    return listed if isinstance(listed, dict) else None
+    return _index().get(key(described))
 
 
 def text(listed: dict) -> str | None:
@@ -78,34 +79,76 @@ def text(listed: dict) -> str | None:
         return None
     if hashlib.sha256(data).hexdigest() != listed.get("sha256"):
         return None
-    return data.decode()
+    try:
+        return data.decode()
+    except UnicodeDecodeError:  # (an index altered with its file: not StableHLO text)
+        return None
 
 
 def default_trace_context() -> dict[str, str] | None:
     """JAX's trace context with its defaults (:func:`dynamics.engine.runtime.trace_context`),
     recorded when the traces were written, if this process has that version of JAX; else None."""
-    index = _read_index()
-    recorded = index.get("jax_defaults")
-    if (
-        recorded is None
-        or index.get("libraries", {}).get("jax") != provenance.library_versions()["jax"]
-    ):
+    index = _read_index()  # (checked: both fields are objects of strings where it is not empty)
+    if not index or index["libraries"].get("jax") != provenance.library_versions()["jax"]:
         return None
-    return recorded
+    return index["jax_defaults"]
+
+
+class ShippedTraceWarning(UserWarning):
+    """The index of the shipped traces is unreadable or malformed: no shipped trace is used, every
+    program is traced as it would be without them."""
 
 
 @functools.cache
 def _read_index() -> dict:
+    """The index, checked whole once a process (:func:`_malformed`); an index that cannot be read
+    or is malformed in any part is none at all, with one :class:`ShippedTraceWarning`."""
     try:
-        index = json.loads(INDEX.read_text())
-    except (OSError, ValueError):
-        return {}
-    return index if isinstance(index, dict) else {}
+        index = json.loads(INDEX.read_bytes())
+    except (OSError, ValueError, RecursionError) as exc:  # (RecursionError: nested too deep)
+        why: str | None = f"it cannot be read ({type(exc).__name__}: {exc})"
+    else:
+        why = _malformed(index)
+        if why is None:
+            return index
+    warnings.warn(
+        f"the index of the shipped traces, {INDEX}, is damaged: {why}; no shipped trace is used, "
+        "each program is traced (reinstall jkr-impact to restore them)",
+        ShippedTraceWarning,
+        stacklevel=2,
+    )
+    return {}
+
+
+def _malformed(index: object) -> str | None:
+    """What is wrong with a parsed index, or None: an object whose ``programs`` maps keys to
+    entries of a plain file name of this folder and a SHA-256 in hex, and whose ``jax_defaults``
+    and ``libraries`` map names to strings."""
+    if not isinstance(index, dict):
+        return f"it holds a JSON {type(index).__name__}, not an object"
+    for field in ("programs", "jax_defaults", "libraries"):
+        if not isinstance(index.get(field), dict):
+            return f"its {field!r} is not an object"
+    for field in ("jax_defaults", "libraries"):
+        if not all(isinstance(value, str) for value in index[field].values()):
+            return f"its {field!r} holds a value that is not a string"
+    for name, listed in index["programs"].items():
+        if not (
+            isinstance(listed, dict)
+            and isinstance(listed.get("file"), str)
+            and Path(listed["file"]).name == listed["file"] not in ("", ".", "..")
+            and isinstance(listed.get("sha256"), str)
+            and _HEX.fullmatch(listed["sha256"])
+        ):
+            return f"its entry {name[:16]!r} is not a file name of {FOLDER.name}/ and a SHA-256"
+    return None
+
+
+_HEX = re.compile("[0-9a-f]{64}")
 
 
 def _index() -> dict[str, dict]:
-    programs = _read_index().get("programs")
-    return programs if isinstance(programs, dict) else {}
+    return _read_index().get("programs", {})
 
 
 def file_name(width: int, settings: Settings) -> str:

@@ -25,7 +25,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from types import ModuleType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -45,7 +45,7 @@ from ..physics import branch, floats, jkr, regime
 from ..physics import validation as check
 from ..physics.bodies import Pair
 from ..physics.damping import Damping, as_damping
-from ..physics.results import ImpactResult, IntegrationError, Trajectory
+from ..physics.results import ImpactResult, IntegrationError, Trajectory, Value
 from ..physics.scaling import NORMAL, Scales, impact_scales
 
 if TYPE_CHECKING:
@@ -250,22 +250,11 @@ def _simulate(
         values = dict(zip(program.RESULTS, np.ascontiguousarray(integrated.T)))
         values["steps"] = values["steps"].astype(np.int64)
     values.update(closed_form_beside(speed, values, Ws, v_stick, xp))
-    # (KE > 0: a speed whose kinetic energy is not a normal float was refused above)
-    energy_error = xp.abs(values["energy_drift"]) / xp.maximum(values["kinetic_energy"], Ws)
-    lost = xp.logical_not(energy_error <= ENERGY_ERROR_LIMIT)  # NaN counts as lost
+    damped = damping.model != "none"
+    budget = energy_budget(values, speed, _scales_of(rows, single), settings, damped, xp)
+    lost = xp.logical_not(budget.closes)  # NaN counts as lost
     if throw and xp.any(lost):
-        errors = np.atleast_1d(energy_error)  # (arrays from here on: this is the error path)
-        _raise_for(
-            ~(errors <= ENERGY_ERROR_LIMIT),
-            v,
-            pair_list,
-            lambda i: (
-                f"the solver lost the energy balance: its integrated energy is off "
-                f"by {errors[i]:.2g} of the impact's energy max(KE, Ws) "
-                f"(valid: at most {ENERGY_ERROR_LIMIT:g}); tighten rtol/atol (now "
-                f"rtol = {settings.rtol:g}, atol = {settings.atol:g})"
-            ),
-        )
+        _raise_for(np.atleast_1d(lost), v, pair_list, lambda i: budget.why(i, settings))
     values["status"] = "ok" if single else _statuses(codes, lost, values)
     if "DMT" in regimes:
         dmt, zetas = np.atleast_1d(regime_of) == "DMT", np.atleast_1d(zeta)
@@ -361,11 +350,137 @@ def _tell_stderr(message: str) -> None:
     tqdm.write(f"jkr-impact: {message} ...", file=sys.stderr)  # above any progress bar on stderr
 
 
-#: Largest energy error of a result, as a fraction of its impact's energy max(KE, Ws); a larger one
-#: raises IntegrationError. At rtol <= 1e-6 the error is of the order of rtol; only loose
-#: tolerances (rtol >= 1e-4) with slow impacts were seen past this, where a result can be any number
-#: (docs/numerics.md, Loose tolerances).
+#: The energy budget's cap: no residual passes this fraction of the impact's energy max(KE, Ws),
+#: whatever its steps admit (the FMU's cap too, docs/fmu.md, Energy budget).
 ENERGY_ERROR_LIMIT = 0.1
+#: How far a residual may pass the energy error that its steps' error control admits (see
+#: :func:`energy_budget`): the FMU's margin on its own error estimates (docs/fmu.md), which the
+#: admitted error here bounds from above.
+ENERGY_MARGIN = 10.0
+#: Steps that the error control does not check: each event state is one Newton-found step back from
+#: a step end (two events, and with the pull-off rule a second search from the turning point).
+EVENT_STEPS = 3
+#: Rounding of a budget's terms (KE, Ws, the energy loss): 64 ulp of their magnitudes.
+ROUNDING = 64 * float(np.finfo(np.float64).eps)
+
+
+class Budget(NamedTuple):
+    """An impact's energy budget against what its integration admits (:func:`energy_budget`); floats
+    for one impact, arrays for a batch. Every energy in J."""
+
+    #: Whether every check holds (False for NaN).
+    closes: Value
+    #: The largest residual the impact's integration admits: its steps' admitted error, at most
+    #: ENERGY_ERROR_LIMIT of max(KE, Ws).
+    limit: Value
+    #: The larger of |energy_drift| and |energy_residual|.
+    residual: Value
+    #: Separated with less kinetic energy than the work of separation Ws: impossible.
+    escaped: Value
+    #: KE·(e_n² − 1): positive where e_n > 1.
+    excess: Value
+    #: Without damping, KE·|e_n² − e_closed²| (the closed form 8.122 as an energy), else 0.
+    closed_form: Value
+    kinetic: Value
+    impact: Value  # max(KE, Ws)
+    steps: Value
+
+    def why(self, i: int, settings: Settings) -> str:
+        """Why impact ``i`` failed its budget, and what to change."""
+        at = {name: np.atleast_1d(value)[i] for name, value in self._asdict().items()}
+        tolerances = f"tighten rtol/atol (now rtol = {settings.rtol:g}, atol = {settings.atol:g})"
+        limit = (
+            f"{at['limit']:.3g} J ({at['limit'] / at['impact']:.2g} of the impact's energy "
+            f"max(KE, Ws): {ENERGY_MARGIN:g}× the error its {int(at['steps'])} steps admit at "
+            f"these tolerances, at most {ENERGY_ERROR_LIMIT:g})"
+        )
+        if at["escaped"]:
+            return (
+                f"the pair separated with a kinetic energy of {at['kinetic']:.6g} J, below the "
+                f"work of separation Ws = {at['impact']:.6g} J (v < v_s): it cannot, so the solver "
+                f"lost the energy balance; {tolerances}"
+            )
+        if not at["residual"] <= at["limit"]:
+            what = f"its energy budget is off by {at['residual']:.3g} J"
+        elif not at["excess"] <= at["limit"]:
+            what = f"e_n > 1 by {at['excess']:.3g} J of rebound energy"
+        else:
+            what = f"e_n is off the closed form by {at['closed_form']:.3g} J of rebound energy"
+        return f"the solver lost the energy balance: {what}, past its limit {limit}; {tolerances}"
+
+
+def energy_budget(
+    values: dict, v: Value, scales: dict, settings: Settings, damped: bool, xp: ModuleType
+) -> Budget:
+    """Each impact's energy budget, checked against the error its integration admits.
+
+    The contact's equations of motion conserve the first integral I = ½ṽ² + Ũ(s) + W̃ (in units of
+    the impact's energy scale, :mod:`dynamics.numerics.integrator`), so to first order the
+    integrated residual is the sum over the steps of each step's local error weighed by ∇I (the
+    flow carries an error without changing I; Hairer, Lubich & Wanner 2006, IV.1). The step-size
+    controller accepts a step only where the RMS norm of its error over its (atol + rtol·|y_i|) is
+    at most one, so each component's error is at most √3 of that, and a step changes I by at most
+    √3·Σ_i |∂I/∂y_i|·(atol + rtol·|y_i|): ∂I/∂s = F̃·α̃′, at most max(3κ², F̃(s_max))·α̃′(s_max)
+    on the branch from s_s to s_max; ∂I/∂ṽ = ṽ, at most the speed at the potential's least
+    value, zero load, ṽ_peak² = ṽ0² + 2[Ũ(s_c) − Ũ(s_zero_load)]; ∂I/∂W̃ = 1, with W̃ at most
+    ½ṽ_peak²; ∂I/∂t̃ = 0. Over the impact's accepted steps and its EVENT_STEPS that is the error
+    its integration admits; the embedded error estimate that the controller holds to the
+    tolerance may miss the propagated solution's error outside the asymptotic regime, hence
+    ENERGY_MARGIN, and ENERGY_ERROR_LIMIT caps it (ROUNDING of the terms added).
+
+    The budget closes where the residual (both event states, ``energy_drift``, and the end state's
+    ``energy_residual``) is within the limit; where no pair separates with KE < Ws, at any
+    tolerance; where e_n ≤ 1 to the limit (KE·(e_n² − 1) ≤ limit); and without damping where e_n
+    is the closed form's to the limit (KE·|e_n² − e_closed²| ≤ limit: an undamped pair above v_s
+    that stays bound, or one that rebounds with another e_n, fails it). ``values``: the result's
+    fields, the closed form beside them; ``v``: the speeds; ``scales``: the impact's scales (A,
+    kappa, F0, V, energy); ``xp``: numpy, or :mod:`dynamics.physics.floats` for one impact."""
+    k, energy = scales["kappa"], scales["energy"]
+    kinetic, Ws, e_n = values["kinetic_energy"], values["Ws"], values["e_n"]
+    s_max = xp.sqrt(values["a_max"] / scales["A"])
+    v0 = v / scales["V"]
+    slope = 4.0 * s_max**3 - 2.0 * k  # α̃′(s_max) ≥ α̃′ on the branch beyond s_s
+    force_bound = xp.maximum(3.0 * k * k, values["force_max"] / scales["F0"])
+    u_drop = branch.potential(branch.point("contact", k), k) - branch.potential(
+        branch.point("zero_load", k), k
+    )
+    v_peak = xp.sqrt(v0 * v0 + 2.0 * u_drop)
+    rtol, atol = settings.rtol, settings.atol
+    per_step = force_bound * slope * (atol + rtol * s_max) + v_peak * (atol + rtol * v_peak)
+    if damped:
+        per_step = per_step + atol + rtol * 0.5 * v_peak * v_peak
+    admitted = ENERGY_MARGIN * (values["steps"] + EVENT_STEPS) * 3.0**0.5 * per_step * energy
+    impact = xp.maximum(kinetic, Ws)
+    rounding = ROUNDING * (kinetic + Ws)
+    limit = xp.minimum(admitted, ENERGY_ERROR_LIMIT * impact) + rounding
+    residual = xp.maximum(xp.abs(values["energy_drift"]), xp.abs(values["energy_residual"]))
+    separated = values["stuck"] == 0.0
+    escaped = separated & (kinetic < Ws - rounding)
+    excess = kinetic * (e_n - 1.0) * (e_n + 1.0)
+    closed_form = 0.0 * kinetic
+    if not damped:
+        e_closed = values["e_n_closed"]
+        closed_form = kinetic * xp.abs((e_n - e_closed) * (e_n + e_closed))
+    closes = (
+        (residual <= limit) & xp.logical_not(escaped) & (excess <= limit) & (closed_form <= limit)
+    )
+    return Budget(
+        closes, limit, residual, escaped, excess, closed_form, kinetic, impact, values["steps"]
+    )
+
+
+def _scales_of(rows: np.ndarray, single: bool) -> dict:
+    """The scales the budget needs, from the program's rows: floats for one impact (one
+    conversion for the row)."""
+    if single:
+        row = rows[0].tolist()  # (fancy indexing a row costs ~3x more)
+        return {name: row[i] for name, i in zip(_BUDGET_SCALES, _BUDGET_COLUMNS)}
+    return {name: rows[:, i] for name, i in zip(_BUDGET_SCALES, _BUDGET_COLUMNS)}
+
+
+#: The scales of :func:`energy_budget`, and their columns in the program's rows.
+_BUDGET_SCALES = ("A", "kappa", "F0", "V", "energy")
+_BUDGET_COLUMNS = [program.COLUMNS.index(name) for name in _BUDGET_SCALES]
 
 
 def _raise_for(failed: np.ndarray, v: np.ndarray, pair_list: list[Pair], why) -> None:
