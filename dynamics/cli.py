@@ -13,7 +13,10 @@
                                     first result
 ``jkr-impact lammps "pair_coeff * * jkr ..." --radius R --density RHO [--speed V] [--dt DT]``
                                     LAMMPS's e_n at a granular jkr line's time step against
-                                    the exact impact
+                                    the exact impact (``--out DIR``: its table and figure)
+
+Figures: ``--format png,svg,pdf`` and ``--dpi N`` (run, figures, lammps). Ctrl-C: one line on
+stderr, exit status 130, no file half-written.
 
 Nothing heavy is imported before it is needed: ``--help``, ``--version``, ``show-default`` and a
 scene's validation errors import neither JAX nor matplotlib, and an ``outcomes`` scene no JAX.
@@ -25,7 +28,9 @@ import argparse
 import json
 import logging
 import os
+import shlex
 import sys
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
@@ -35,6 +40,8 @@ if TYPE_CHECKING:
     from .app.painter import Painter
 
 DEFAULT_OUT = "jkr-impact-output"
+#: The exit status of a command interrupted by Ctrl-C (SIGINT): 128 + 2, as a shell reports it.
+INTERRUPTED = 130
 DEFAULT_HAMAKER = "SiO2:silica:vacuum"
 
 
@@ -49,7 +56,8 @@ def _common_options(top_level: bool) -> argparse.ArgumentParser:
 
     p.add_argument(
         "--out",
-        help=f"output folder (default: {DEFAULT_OUT}; for bench: benchmark)",
+        help=f"output folder (default: {DEFAULT_OUT}; for bench: benchmark; for lammps: none, "
+        "else its table and convergence figure)",
         default=default(None),
     )
     p.add_argument(
@@ -66,6 +74,54 @@ def _common_options(top_level: bool) -> argparse.ArgumentParser:
         default=default(False),
     )
     return p
+
+
+def _figure_options(top_level: bool) -> argparse.ArgumentParser:
+    """The options of the figures a command writes (a scene run's, the closed-form ones, the
+    LAMMPS check's); given, they override a scene's [output] formats and dpi."""
+    p = argparse.ArgumentParser(add_help=False)
+    default = None if top_level else argparse.SUPPRESS
+    p.add_argument(
+        "--format",
+        default=default,
+        metavar="FORMATS",
+        help="figure file formats, comma-separated, of png, svg, pdf (default: the scene's, png)",
+    )
+    p.add_argument(
+        "--dpi",
+        type=int,
+        default=default,
+        help="figure resolution [dots per inch] (default: the scene's, 120)",
+    )
+    return p
+
+
+def _figure_style(args: argparse.Namespace) -> dict:
+    """The figure settings given on the command line, checked (``formats``, ``dpi``: the Scene's
+    fields); InputError naming the option, its value and what is valid."""
+    from .app.figures import DPI_RANGE, FORMATS
+    from .physics.validation import InputError
+
+    out: dict = {}
+    given = getattr(args, "format", None)
+    if given is not None:
+        formats = [f.strip().lower() for f in given.split(",") if f.strip()]
+        wrong = next((f for f in formats if f not in FORMATS), None) if formats else given
+        if wrong is not None:
+            raise InputError(
+                f"--format {given!r}: {wrong!r} is not a figure format; valid formats: "
+                f"{', '.join(FORMATS)} (comma-separated)"
+            )
+        out["formats"] = tuple(dict.fromkeys(formats))
+    dpi = getattr(args, "dpi", None)
+    if dpi is not None:
+        low, high = DPI_RANGE
+        if not low <= dpi <= high:
+            raise InputError(
+                f"--dpi {dpi} is out of range; valid range: integer in [{low}, {high}]"
+            )
+        out["dpi"] = dpi
+    return out
 
 
 class _Version(argparse.Action):
@@ -87,13 +143,14 @@ class _Version(argparse.Action):
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="jkr-impact",
-        parents=[_common_options(True)],
+        parents=[_common_options(True), _figure_options(True)],
         description="Head-on impacts of adhesive elastic spheres on the JKR branch.",
     )
     p.add_argument("--version", action=_Version)
     common = [_common_options(False)]
     sub = p.add_subparsers(dest="command")
-    run = sub.add_parser("run", help="run a scene file", parents=common)
+    figure = [_figure_options(False)]
+    run = sub.add_parser("run", help="run a scene file", parents=common + figure)
     run.add_argument("scene", help="scene file (TOML); see `jkr-impact show-default`")
     run.add_argument(
         "--scheduler",
@@ -105,7 +162,7 @@ def _parser() -> argparse.ArgumentParser:
     fig = sub.add_parser(
         "figures",
         help="draw the closed-form figures of a scene's pair (no time integration)",
-        parents=common,
+        parents=common + figure,
     )
     fig.add_argument("scene", nargs="?", help="scene file (default: the built-in scene)")
     fig.add_argument(
@@ -131,7 +188,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     lmp = sub.add_parser(
         "lammps",
-        parents=common,
+        parents=common + figure,
         help="check a LAMMPS granular jkr pair_coeff line and time step against the exact impact",
     )
     lmp.add_argument(
@@ -164,6 +221,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    args.argv = sys.argv[1:] if argv is None else list(argv)
     if args.command == "show-default":  # a file of the package: nothing to import
         print(
             resources.files("dynamics.app")
@@ -181,6 +239,13 @@ def main(argv: list[str] | None = None) -> int:
         painters = painter.start()
     try:
         return _main(args, painters)
+    except KeyboardInterrupt as exc:
+        # Ctrl-C: one line, no traceback, the shell's status for SIGINT. Each command's own
+        # interrupt says what it kept (a sweep's chunks) or that nothing was written; the outputs
+        # are whole or absent (written in staging folders and swapped in, or not at all).
+        said = f": {exc}" if str(exc) else ""
+        print(f"jkr-impact: interrupted{said}", file=sys.stderr)
+        return INTERRUPTED
     finally:
         for p in painters:
             p.close()
@@ -200,15 +265,7 @@ def _main(args: argparse.Namespace, painters: list[Painter]) -> int:
             return 1
         return 0
     if args.command == "lammps":
-        from .peers.lammps_check import run_check
-
-        try:
-            result = run_check(args.pair_coeff, args.radius, args.density, args.speed, args.dt)
-        except InputError as exc:
-            print(f"jkr-impact: error: {exc}", file=sys.stderr)
-            return 2
-        print(json.dumps(result.as_dict(), indent=1) if args.json else result.text())
-        return 0
+        return _lammps(args)
     if args.command == "bench":
         out = args.out or "benchmark"
         if args.latency:
@@ -218,12 +275,19 @@ def _main(args: argparse.Namespace, painters: list[Painter]) -> int:
             return 0
         from .bench.benchmark import run_benchmark
 
-        run_benchmark(out, quick=args.quick)
+        try:
+            run_benchmark(out, quick=args.quick)
+        except KeyboardInterrupt:
+            raise KeyboardInterrupt(
+                f"the benchmark stopped before its results; {out} holds no partial file (each "
+                "is written whole, at the end)"
+            ) from None
         print((Path(out) / "benchmark.md").read_text(), end="")
         print(f"Wrote {out}/benchmark.md, benchmark.json, benchmark.png")
         return 0
     try:
         scene = load_scene(args.scene) if getattr(args, "scene", None) else default_scene()
+        scene = replace(scene, **_figure_style(args))
         if args.command == "figures":
             from .physics import hamaker
 
@@ -240,9 +304,10 @@ def _main(args: argparse.Namespace, painters: list[Painter]) -> int:
         return 2
     out = Path(args.out or DEFAULT_OUT)
     if args.command == "figures":
-        from .app.figures import seed_figures
+        from .app.figures import Style, seed_figures
 
-        for path in seed_figures(scene.pair, A, scene.separation, out):
+        style = Style(scene.formats, scene.dpi)
+        for path in seed_figures(scene.pair, A, scene.separation, out, style):
             print(path)
         return 0
     from .app.report import regime_warning
@@ -261,13 +326,72 @@ def _main(args: argparse.Namespace, painters: list[Painter]) -> int:
             scene, out, progress=not (args.json or args.quiet), client=client, painters=painters
         )
     except InputError as exc:  # an unusable output folder or scheduler, refused before any work
-        print(f"jkr-impact: error: {exc}", file=sys.stderr)
+        # (or a run stopped by a full disk or a lost cluster, the output as it was)
+        resume = f"; resume with: {_command_line(args)}" if getattr(exc, "resumable", 0) else ""
+        print(f"jkr-impact: error: {exc}{resume}", file=sys.stderr)
         return 2
     finally:
         if client is not None:
-            client.close()
+            _close_quietly(client)
     print(json.dumps(run.as_json(), indent=1) if args.json else run.text())
     return _failed_status(run.failures)
+
+
+def _lammps(args: argparse.Namespace) -> int:
+    """``jkr-impact lammps``: the check printed, and with ``--out`` its table and convergence
+    figure written there, the folder replaced as a whole like a scene run's (claimed, and an
+    unusable one refused, before LAMMPS starts)."""
+    from .app.figures import Style
+    from .app.output import OutputFolder
+    from .peers.lammps_check import run_check, write
+    from .physics.validation import InputError
+
+    folder = None
+    try:
+        style = Style(**_figure_style(args))
+        folder = OutputFolder(args.out) if args.out else None
+        result = run_check(args.pair_coeff, args.radius, args.density, args.speed, args.dt)
+        files = []
+        if folder is not None and folder.staging is not None:
+            written = write(result, folder.staging, style.formats, style.dpi)
+            files = [str(folder.path / name) for name in written]
+            folder.commit()
+    except InputError as exc:
+        print(f"jkr-impact: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        if folder is None or folder.staging is None:  # no output, or it is in place
+            raise
+        raise KeyboardInterrupt(f"nothing was written; {folder.given} is as it was") from None
+    finally:
+        if folder is not None:
+            folder.discard()
+    print(json.dumps(result.as_dict(), indent=1) if args.json else result.text())
+    if files and not args.json:
+        print("\nWrote: " + ", ".join(files))
+    return 0
+
+
+def _command_line(args: argparse.Namespace) -> str:
+    """The command that ran, as a shell line (the same command resumes a stopped sweep)."""
+    return shlex.join(["jkr-impact", *args.argv])
+
+
+def _close_quietly(client) -> None:
+    """Close a Dask client; one whose scheduler is gone may fail to, with nothing left to do."""
+    dask_log = logging.getLogger("distributed")
+    level = dask_log.level
+    dask_log.setLevel(logging.CRITICAL)  # (its reconnection attempts, after the run's message)
+    try:
+        client.close(timeout=CLOSE_TIMEOUT)
+    except Exception:  # (a lost scheduler: the connection is gone already)
+        pass
+    finally:
+        dask_log.setLevel(level)
+
+
+#: Seconds to wait for a Dask client to close (its scheduler may be gone).
+CLOSE_TIMEOUT = 5
 
 
 def _failed_status(failures: Failures | None) -> int:

@@ -233,11 +233,15 @@ def test_a_scene_run_records_its_failed_impacts_and_exits_0(tmp_path, capsys):
     assert f"max |de_n| = {de:.2e}" in printed
     rows = [line for line in printed.splitlines() if "out_of_steps" in line.split()[1:2]]
     assert len(rows) == failed.sum()
-    arrays = np.load(out / "trajectories.npz")
-    assert arrays["status"].tolist() == batch.status.tolist()
-    assert json.loads(str(arrays["units"]))["status"] == ""
+    csv = pcsv.read_csv(out / "simulation.csv")  # a short run's CSV beside its Parquet
+    assert csv.column("status").to_pylist() == batch.status.tolist()
+    assert pq.read_table(out / "simulation.parquet").column("status").to_pylist() == sim["status"]
+    trajectories = pq.read_table(out / "trajectories.parquet")
+    impact, t = (trajectories.column(name).to_numpy() for name in ("impact", "t"))
+    assert np.array_equal(np.unique(impact), np.arange(len(batch)))
     first = int(np.argmax(failed))
-    assert np.isnan(arrays[f"impact{first}_t"]).all()  # a failed impact has no times
+    assert np.isnan(t[impact == first]).all()  # a failed impact has no times
+    assert np.isfinite(t[np.isin(impact, np.flatnonzero(~failed))]).all()
     assert all((out / name).stat().st_size > 0 for name in FIGURES)
 
 
@@ -268,8 +272,7 @@ def test_a_streamed_sweep_records_its_failed_impacts_in_its_tables_and_summary(t
     table = pq.read_table(out / "simulation.parquet")
     assert table.schema.field("status").metadata[b"unit"] == b""
     assert table.column("status").to_pylist() == batch.status.tolist()
-    csv = pcsv.read_csv(out / "simulation.csv")
-    assert csv.column("status").to_pylist() == batch.status.tolist()
+    assert not (out / "simulation.csv").exists()  # a streamed sweep's CSV only when asked
     e_n = table.column("e_n").to_numpy()
     assert np.isnan(e_n[failed]).all() and np.isfinite(e_n[~failed]).all()
     data = json.loads((out / "results.json").read_text())
@@ -282,13 +285,12 @@ def test_a_streamed_sweep_records_its_failed_impacts_in_its_tables_and_summary(t
     assert checks["max_abs_de_n"] == np.abs(table.column("de_n").to_numpy()[rebound]).max()
     assert checks["max_steps"] == table.column("steps").to_numpy()[~failed].max()
     assert data["failures"]["text"] in printed and "ok: 10, out_of_steps: 4" in printed
-    trajectories = pq.read_table(out / "trajectories.parquet")
-    t, alpha = (
-        np.stack([trajectories.column(name)[i].values.to_numpy() for i in range(len(batch))])
-        for name in ("t", "alpha")
-    )
-    assert np.isnan(t[failed]).all()  # a failed impact has no times (its t_contact is NaN)
-    assert np.isfinite(t[~failed]).all() and np.isfinite(alpha[~failed]).all()
+    trajectories = pq.read_table(out / "trajectories.parquet")  # a row a sample
+    impact, t, alpha = (trajectories.column(name).to_numpy() for name in ("impact", "t", "alpha"))
+    assert np.array_equal(np.unique(impact), np.arange(len(batch)))
+    gone = np.isin(impact, np.flatnonzero(failed))
+    assert np.isnan(t[gone]).all()  # a failed impact has no times (its t_contact is NaN)
+    assert np.isfinite(t[~gone]).all() and np.isfinite(alpha[~gone]).all()
     assert all((out / name).stat().st_size > 0 for name in FIGURES)
 
 

@@ -502,6 +502,28 @@ def test_fmi3_refuses_bad_input_with_a_logged_reason(fmu3_path):
     assert any(b"nu1 = 0.9 is not valid" in message for *_, message in messages)
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("version", [2, 3])
+def test_an_error_reaches_fmpys_user_without_debug_logging(version, fmu_path, fmu3_path):
+    """fmpy's plain ``simulate_fmu`` (no logger given, debug logging off) and ``fmpy simulate``
+    without flags print what the FMU logs through fmpy's default logger: an error's own reason is
+    logged whatever the logging settings, as the Reference FMUs keep logErrors on. In fresh
+    processes: fmpy's logger proxy forwards its default callbacks to the last logger any test
+    registered (see Log)."""
+    import sys
+
+    path = fmu_path if version == 2 else fmu3_path
+    setter = "fmi2SetReal" if version == 2 else "fmi3SetFloat64"
+    script = f"from fmpy import simulate_fmu; simulate_fmu({path!r}, start_values={{'R1': -1.0}})"
+    for command in (
+        [sys.executable, "-c", script],
+        [sys.executable, "-m", "fmpy", "simulate", path, "--start-values", "R1", "-1"],
+    ):
+        done = subprocess.run(command, capture_output=True, text=True, timeout=120)
+        assert done.returncode != 0 and f"{setter} failed with status 3" in done.stderr
+        assert f"[ERROR] {setter}: R1 = -1 is not valid: must be finite and > 0" in done.stdout
+
+
 def test_hertz_pair_pressed_by_f_ext_bounces_elastically_with_time_running_forward(fmu_path):
     """Found by review: without adhesion, separation is at alpha = 0 itself; a pressing F_ext must
     not re-form contact at once (a crossing from above) nor run time backwards."""

@@ -27,6 +27,11 @@ VERIFY = default_scene_text().replace(
 )
 
 
+#: The files of an OUTCOMES run, sorted: the closed-form table (Parquet, and CSV for a short run)
+#: and results.json, with the marker.
+OUTCOMES_FILES = [MARKER, "outcomes.csv", "outcomes.parquet", "results.json"]
+
+
 def contents(folder):
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
 
@@ -43,13 +48,13 @@ def test_a_new_run_replaces_the_old_folder_whole(tmp_path):
     assert {"results.json", "verification.txt"} <= set(contents(out))
     run = run_scene(parse_scene(OUTCOMES), out, progress=False)
     # the verification of the earlier run went with it
-    assert sorted(contents(out)) == [MARKER, "results.json"]
+    assert sorted(contents(out)) == OUTCOMES_FILES
     assert (
         json.loads((out / "results.json").read_text())["files"]
         == run.files
-        == [str(out / "results.json")]
+        == [str(out / name) for name in ("results.json", "outcomes.parquet", "outcomes.csv")]
     )
-    assert json.loads((out / MARKER).read_text())["files"] == ["results.json"]
+    assert json.loads((out / MARKER).read_text())["files"] == OUTCOMES_FILES[1:]
     assert staging_left(out) == [] and left_beside(out) == []
     assert oct(out.stat().st_mode & 0o777) == oct(0o777 & ~_umask())
 
@@ -63,7 +68,7 @@ def test_an_empty_folder_is_written_into(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     run_scene(parse_scene(OUTCOMES), out, progress=False)
-    assert sorted(contents(out)) == [MARKER, "results.json"]
+    assert sorted(contents(out)) == OUTCOMES_FILES
 
 
 @pytest.mark.parametrize(
@@ -186,7 +191,7 @@ def test_a_killed_run_does_not_block_the_next(tmp_path):
         holder.wait()
     done = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    assert sorted(contents(out)) == [MARKER, "results.json"] and left_beside(out) == []
+    assert sorted(contents(out)) == OUTCOMES_FILES and left_beside(out) == []
 
 
 def _umask():
@@ -236,8 +241,8 @@ def test_a_symlinked_output_folder_is_replaced_where_it_points(tmp_path):
     run_scene(parse_scene(OUTCOMES), link, progress=False)
     assert (
         link.is_symlink()
-        and sorted(contents(link)) == [MARKER, "results.json"]
-        and sorted(contents(target)) == [MARKER, "results.json"]
+        and sorted(contents(link)) == OUTCOMES_FILES
+        and sorted(contents(target)) == OUTCOMES_FILES
     )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["link", "target"]
 
@@ -338,4 +343,4 @@ def test_a_run_killed_at_any_phase_leaves_the_earlier_run(tmp_path, phase):
     run_scene(parse_scene(OUTCOMES), out, progress=False)
     assert staging_left(out) == []  # ... is removed by the next run, and so is its lock file
     assert left_beside(out) == []
-    assert sorted(contents(out)) == [MARKER, "results.json"]
+    assert sorted(contents(out)) == OUTCOMES_FILES

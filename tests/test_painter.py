@@ -60,7 +60,7 @@ def job(tmp_path_factory):
         progress=False,
         painters=[recorder],  # type: ignore[list-item]
     )
-    *arguments, _folder, _names = recorder.job
+    *arguments, _folder, _names, _style = recorder.job
     return tuple(arguments)
 
 
@@ -80,14 +80,14 @@ def counted():
     return pid
 os.fork = counted
 share = painter._draw_share
-def failing(arguments, names):
+def failing(arguments, names, *style):
     if "energy.png" in names and os.getpid() != parent:
         if how == "raise":
             raise ValueError("no energy figure today")
         if how == "hang":
             time.sleep(60)
         os._exit(3)
-    return share(arguments, names)
+    return share(arguments, names, *style)
 parent = os.getpid()
 painter._draw_share = failing
 try:

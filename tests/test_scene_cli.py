@@ -71,10 +71,21 @@ def test_cli_default_run_prints_the_table_and_writes_figures(tmp_path, capsys):
     assert max(abs(x) for x, stuck in zip(sim["de_n"], sim["stuck"]) if not stuck) < 1e-9
     assert data["scene"]["gamma"] == 0.03 and data["scene"]["work_of_adhesion"] == 0.06
     units = data["units"]  # every field results.json holds, with its unit
-    assert set(sim) - {"timing", "separation", "damping"} <= set(units) and set(
-        data["outcomes"]
-    ) <= set(units)
+    assert set(sim) <= set(units) and set(data["outcomes"]) <= set(units)
     assert units["e_n"] == "1" and units["contact_time"] == "s" and units["energy_loss"] == "J"
+    # a run's scalars and timings apart from its per-impact tables, which pandas takes as they are
+    assert set(data["timing"]) >= {"compile", "run", "programs"}
+    pd = pytest.importorskip("pandas")
+    n = len(data["outcomes"]["v_impact"])
+    for name in ("outcomes", "simulation"):
+        frame = pd.DataFrame(data[name])
+        assert frame.shape == (n, len(data[name])), name
+        table = pd.read_parquet(out / f"{name}.parquet")  # the same table, with its units
+        assert list(table.columns) == list(frame.columns), name
+        assert np.array_equal(table["v_impact"], frame["v_impact"])
+        csv = pd.read_csv(out / f"{name}.csv")  # a short run writes CSV beside it
+        assert len(csv) == n and csv.columns[0] == "v_impact [m/s]"
+    assert pd.read_parquet(out / "simulation.parquet")["e_n"].tolist() == sim["e_n"]
 
 
 @pytest.mark.slow
@@ -92,12 +103,15 @@ def test_cli_scene_run_with_json(tmp_path, capsys):
     assert all(
         t is None for t, stuck in zip(sim["contact_time"], sim["stuck"]) if stuck
     )  # inf -> null
-    arrays = np.load(out / "trajectories.npz")
-    assert arrays["impact0_t"].size > 100 and np.all(np.isfinite(arrays["impact4_Fn"]))
-    assert arrays["status"].tolist() == ["ok"] * 5  # every impact's status, beside its arrays
-    assert json.loads(str(arrays["units"])) == {
-        "v_impact": "m/s",
-        "status": "",
+    # the trajectories: one long table, a row a sample, each column's unit in the file
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(out / "trajectories.parquet")
+    impact = table.column("impact").to_numpy()
+    assert np.array_equal(np.unique(impact), np.arange(5)) and np.all(np.diff(impact) >= 0)
+    assert (impact == 0).sum() > 100 and np.all(np.isfinite(table.column("Fn").to_numpy()))
+    assert {f.name: f.metadata[b"unit"].decode() for f in table.schema} == {
+        "impact": "",
         "t": "s",
         "alpha": "m",
         "alpha_dot": "m/s",
@@ -107,6 +121,9 @@ def test_cli_scene_run_with_json(tmp_path, capsys):
         "potential": "J",
         "dissipated": "J",
     }
+    about = json.loads(table.schema.metadata[b"jkr-impact"])
+    assert about["units"]["t"] == "s" and about["scene"] == "steel ball on a glass wall"
+    assert sim["status"] == ["ok"] * 5  # every impact's status, in the table beside
     assert not (out / "force_approach.png").exists()  # not requested, not drawn
 
 

@@ -21,7 +21,7 @@ from dynamics.app import chunks, columns, sweep
 from dynamics.app.scene import SceneError, parse_scene, solve_options
 from dynamics.app.speeds import Speeds
 from dynamics.physics import jkr
-from dynamics.physics.results import BATCH_LEVEL, ImpactResult
+from dynamics.physics.results import BATCH_LEVEL, TRAJECTORY_FIELDS, ImpactResult
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -99,7 +99,12 @@ def test_streamed_outcomes_are_the_closed_form_of_every_speed_with_units(tmp_pat
     assert data["sweep"] == data["sweep"] | dict(
         impacts=2500, chunks=3, chunk=1000, computed=3, reused=0
     )
-    csv = (tmp_path / "out" / "outcomes.csv").read_text().splitlines()
+    # a streamed sweep writes CSV only when asked (table = true): here it did not
+    assert not list((tmp_path / "out").glob("*.csv")) and not any(
+        name.endswith(".csv") for name in data["files"]
+    )
+    sweep.run_sweep(replace(s, table=True), tmp_path / "csv", progress=False)
+    csv = (tmp_path / "csv" / "outcomes.csv").read_text().splitlines()
     assert len(csv) == 2501 and csv[0].startswith('"v_impact [m/s]","e_n"')
     assert (
         "true: " in run.text() and len(run.text().splitlines()) < 40
@@ -110,7 +115,7 @@ def test_streamed_outcomes_are_the_closed_form_of_every_speed_with_units(tmp_pat
 
 
 @pytest.mark.slow
-def test_streamed_integration_matches_the_batch_and_stores_uniform_trajectories(tmp_path):
+def test_streamed_integration_matches_the_batch_and_stores_the_trajectories_long(tmp_path):
     from dynamics.simulation.impact import simulate_impacts
 
     s = scene(num=1200, chunk=512, requests='["verification", "trajectories"]')
@@ -134,14 +139,25 @@ def test_streamed_integration_matches_the_batch_and_stores_uniform_trajectories(
     assert np.max(np.abs(batch.contact_time[rebound] / quadrature[rebound] - 1.0)) < 1e-5
     de_n = sim.column("de_n").to_numpy()[rebound]
     assert run.summary["simulation"]["checks"]["max_abs_de_n"] == np.abs(de_n).max() < 1e-5
-    traj = pq.read_table(tmp_path / "out" / "trajectories.parquet")
-    assert traj.num_rows == 1200 and traj.schema.field("alpha").type.list_size == 2 * s.samples
+    # one long table, a row a sample: every impact's whole trajectory, in order
+    import pandas as pd
+
+    traj = pd.read_parquet(tmp_path / "out" / "trajectories.parquet")
+    assert list(traj.columns) == ["impact", *TRAJECTORY_FIELDS]
+    assert np.array_equal(np.unique(traj["impact"]), np.arange(1200))
+    assert np.all(np.diff(traj["impact"].to_numpy()) >= 0)
     one = simulate_impacts(
         s.pair, s.velocities[700], trajectory=True, samples=s.samples, **solve_options(s)
     )
-    t = traj.column("t")[700].values.to_numpy()
-    np.testing.assert_allclose(t, one.trajectory[0].t[: t.size], rtol=1e-12)
-    assert traj.column("impact").to_numpy()[700] == 700
+    rows = traj[traj["impact"] == 700]
+    for name in TRAJECTORY_FIELDS:
+        np.testing.assert_allclose(
+            rows[name].to_numpy(),
+            getattr(one.trajectory[0], name),
+            rtol=1e-12,
+            atol=0,
+            err_msg=name,
+        )
 
 
 def _close(name, got, want, kinetic_energy):

@@ -1,16 +1,17 @@
-"""Columnar files of a streamed sweep: Parquet tables written one chunk (row group) at a time, with
-each column's unit in the file's metadata.
+"""The tables of a run: Parquet files (through pyarrow) with each column's unit in the file's
+metadata, and CSV beside them where asked for; written whole for a scene run, one chunk (row group)
+at a time for a streamed sweep.
 
-Why Parquet (through pyarrow) and not zarr: a sweep's output is a table, one row an impact and one
+Why Parquet (through pyarrow) and not zarr: a run's output is a table, one row an impact and one
 column a field of mixed types (floats, the ``stuck`` flag, step counts, the ``regime`` label), and
 Parquet is a table format: typed columns, one row group a chunk appended as it is finished, a
 self-describing schema with per-column metadata, and one file that pandas, polars, DuckDB, Spark and
 R read directly. zarr stores n-dimensional arrays of one type each (a folder of chunk files per
-array), which suits the trajectories but makes the mixed table a set of loose arrays. Trajectories
-have a uniform shape here (2·samples points an impact), so they are Parquet columns of fixed-size
-lists, one row an impact, in the same format as the rest.
+array), which makes the mixed table a set of loose arrays. Trajectories are one long table, a row a
+sample (``impact``, ``t``, ``alpha``, ...): impacts have different numbers of samples, and a long
+table is what a plotting or grouping tool takes as it is.
 
-Columns are written by name from whatever arrays a chunk holds (``table``): a new result field
+Columns are written by name from whatever arrays a table holds (``table``): a new result field
 flows through. Its unit comes from :data:`UNITS`; a field missing there is written with the unit
 ``"unknown"`` (tests/test_sweep.py checks that every result field has one).
 """
@@ -19,12 +20,14 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from dataclasses import fields
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..physics.results import BATCH_LEVEL, TRAJECTORY_FIELDS, ImpactResult
 from ..physics.results import UNITS as RESULT_UNITS
 
 if TYPE_CHECKING:
@@ -33,7 +36,7 @@ if TYPE_CHECKING:
     import pyarrow.parquet as pq
 
 #: The unit of every column: every result field's (dynamics.physics.results.UNITS), the impact's
-#: index and the contact time by quadrature.
+#: index (its row in the run's other tables) and the contact time by quadrature.
 UNITS = {**RESULT_UNITS, "impact": "", "contact_time_quadrature": "s"}
 #: The key of the file-level metadata (JSON): units, conventions and what the caller adds.
 METADATA_KEY = b"jkr-impact"
@@ -43,22 +46,64 @@ def unit(name: str) -> str:
     return UNITS.get(name, "unknown")
 
 
+def result_columns(result: ImpactResult) -> dict[str, np.ndarray]:
+    """Every per-impact field of a batch result, by name (a new field flows through); the
+    batch-level ones (separation, damping, eta_n, timing, trajectories) left out."""
+    return {
+        f.name: np.asarray(getattr(result, f.name))
+        for f in fields(result)
+        if f.name not in BATCH_LEVEL
+    }
+
+
+def trajectory_columns(result: ImpactResult, first: int = 0) -> dict[str, np.ndarray]:
+    """The trajectories of a batch result (run with ``trajectory=True``) as one long table, a row
+    a sample: ``impact`` (the impact's index in the run, ``first`` for the batch's first) and each
+    quantity of :data:`dynamics.physics.results.TRAJECTORY_FIELDS`."""
+    trajectories = result.trajectory
+    if not isinstance(trajectories, tuple):
+        raise ValueError("trajectory_columns needs a batch result run with trajectory=True")
+    counts = [tr.t.size for tr in trajectories]
+    out = {"impact": np.repeat(np.arange(first, first + len(trajectories), dtype=np.int64), counts)}
+    for name in TRAJECTORY_FIELDS:
+        out[name] = np.concatenate([getattr(tr, name) for tr in trajectories])
+    return out
+
+
 def table(columns: Mapping[str, np.ndarray]) -> pa.Table:
-    """A pyarrow Table of ``columns`` (1-D arrays, or 2-D for fixed-size lists), each field
-    carrying its unit."""
+    """A pyarrow Table of ``columns`` (1-D arrays), each field carrying its unit."""
     import pyarrow as pa
 
-    arrays, fields = [], []
-    for name, values in columns.items():
-        values = np.asarray(values)
-        if values.ndim == 2:
-            flat = pa.array(np.ascontiguousarray(values).reshape(-1))
-            array = pa.FixedSizeListArray.from_arrays(flat, values.shape[1])
-        else:
-            array = pa.array(values)
-        arrays.append(array)
-        fields.append(pa.field(name, array.type, metadata={"unit": unit(name)}))
-    return pa.Table.from_arrays(arrays, schema=pa.schema(fields))
+    arrays = [arrow_array(values) for values in columns.values()]
+    schema = pa.schema(
+        pa.field(name, array.type, metadata={"unit": unit(name)})
+        for name, array in zip(columns, arrays)
+    )
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def arrow_array(values: np.ndarray) -> pa.Array:
+    """A 1-D numpy array as an Arrow array, made from its buffers (numbers without a copy).
+    Why not ``pyarrow.array``: it looks for pandas objects among its inputs and so imports pandas
+    where it is installed (0.5–1.5 s, more than a short run takes), though nothing here uses it."""
+    import pyarrow as pa
+
+    values = np.ascontiguousarray(values)
+    if values.ndim != 1:
+        raise ValueError(f"a table's column is one-dimensional, not of shape {values.shape}")
+    n = values.size
+    if values.dtype == bool:  # Arrow packs flags into bits, the first in the lowest
+        bits = np.packbits(values, bitorder="little")
+        return pa.Array.from_buffers(pa.bool_(), n, [None, pa.py_buffer(bits)])
+    if values.dtype.kind in "OUS":  # labels (status, regime): UTF-8 text after 32-bit offsets
+        labels, inverse = np.unique(values.astype(str), return_inverse=True)
+        encoded = [str(label).encode() for label in labels]
+        offsets = np.zeros(n + 1, dtype=np.int32)
+        np.cumsum(np.array([len(e) for e in encoded], dtype=np.int32)[inverse], out=offsets[1:])
+        text = b"".join([encoded[i] for i in inverse.reshape(-1)])
+        buffers = [None, pa.py_buffer(offsets), pa.py_buffer(text)]
+        return pa.Array.from_buffers(pa.string(), n, buffers)
+    return pa.Array.from_buffers(pa.from_numpy_dtype(values.dtype), n, [None, pa.py_buffer(values)])
 
 
 def write(path: Path, columns: Mapping[str, np.ndarray]) -> None:
@@ -93,13 +138,10 @@ def read(path: Path) -> pa.Table:
 
 
 def numpy_columns(arrow_table: pa.Table) -> dict[str, np.ndarray]:
-    """The table's 1-D columns as numpy arrays (fixed-size lists left out)."""
-    import pyarrow as pa
-
+    """The table's columns as numpy arrays."""
     return {
         name: column.to_numpy()
         for name, column in zip(arrow_table.column_names, arrow_table.columns)
-        if not pa.types.is_fixed_size_list(column.type)
     }
 
 
@@ -130,6 +172,27 @@ class Stream:
     def close(self) -> None:
         if self.writer is not None:
             self.writer.close()
+
+
+class Tables:
+    """The tables of a run, each ``NAME.parquet`` in ``folder`` (a :class:`Stream` with
+    ``metadata``) and, for those named in ``csv``, ``NAME.csv`` beside it (a :class:`CsvTable`),
+    appended a table at a time; :attr:`files` names what it writes."""
+
+    def __init__(self, folder: Path, names: Sequence[str], metadata: dict, csv: Sequence[str]):
+        self.parquet = {name: Stream(folder / f"{name}.parquet", metadata) for name in names}
+        self.csv = {name: CsvTable(folder / f"{name}.csv") for name in names if name in csv}
+        self.files = [*(f"{n}.parquet" for n in self.parquet), *(f"{n}.csv" for n in self.csv)]
+
+    def append(self, name: str, arrow_table: pa.Table) -> None:
+        self.parquet[name].append(arrow_table)
+        if name in self.csv:
+            self.csv[name].append(arrow_table)
+
+    def close(self) -> None:
+        writers: list[Stream | CsvTable] = [*self.parquet.values(), *self.csv.values()]
+        for writer in writers:
+            writer.close()
 
 
 class CsvTable:

@@ -17,7 +17,8 @@ with their parent (``PR_SET_PDEATHSIG``): ending the painter ends its copies, an
 killed leaves nothing drawing into its staging folder.
 
 The protocol is one pickle each way: the arguments of :func:`dynamics.app.figures.scene_figures` on
-stdin, then the list of file names (or the exception) on stdout. A painter that cannot start,
+stdin (the figures' names and their :class:`~dynamics.app.figures.Style` last), then the list of
+names (or the exception) on stdout. A painter that cannot start,
 dies, hangs or answers nonsense costs nothing but time: the figures are then drawn in the calling
 process. Figures go into the run's staging folder, so a painter killed halfway leaves no output.
 """
@@ -33,6 +34,10 @@ import signal
 import subprocess
 import sys
 import threading
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .figures import Style
 
 # dynamics.app.figures is imported only inside the functions that draw: the command line imports
 # this module first thing, to start the painters before it loads the scene, and figures brings
@@ -83,8 +88,8 @@ class Painter:
             return None
 
     def send(self, job: tuple) -> bool:
-        """Hand over the arguments of ``scene_figures``, its ``names`` included; False if the
-        painter is gone. The job is larger than a pipe holds and the painter reads it only once
+        """Hand over the arguments of ``scene_figures``, its ``names`` and ``style`` last; False if
+        the painter is gone. The job is larger than a pipe holds and the painter reads it only once
         it is ready, so a thread of its own writes it: the caller goes on at once, and a painter
         that hangs costs at most :data:`TIMEOUT` in :meth:`answer`, which then ends it."""
         stdin = self.process.stdin
@@ -168,8 +173,8 @@ def serve() -> None:
         os._exit(0)
     answer: list[str] | Exception
     try:
-        *arguments, names = pickle.loads(job)
-        answer = draw(tuple(arguments), tuple(names), _cores())
+        *arguments, names, style = pickle.loads(job)
+        answer = draw(tuple(arguments), tuple(names), _cores(), style)
     except Exception as exc:  # handed to the parent, which raises it
         answer = exc
     sys.stdout.buffer.write(pickle.dumps(answer))
@@ -193,33 +198,37 @@ def _prepare_while_waiting() -> None:
             prepare([name])
 
 
-def draw(arguments: tuple, names: tuple[str, ...], cores: int) -> list[str]:
-    """The figures ``names`` of :func:`dynamics.app.figures.scene_figures` (``arguments``: the
-    others), shared out between ``cores`` processes: this one and a fork of it for each other share.
-    Returns the names once every copy has drawn its share; a share whose copy failed to start or
-    died is drawn here, and an exception raised in a copy is raised here."""
-    from .figures import shares  # (only when drawing: see the imports)
+def draw(
+    arguments: tuple, names: tuple[str, ...], cores: int, style: Style | None = None
+) -> list[str]:
+    """The figures ``names`` of :func:`dynamics.app.figures.scene_figures` in ``style`` (default:
+    its default; ``arguments``: the others), shared out between ``cores`` processes: this one and
+    a fork of it for each other share. Returns the names once every copy has drawn its share; a
+    share whose copy failed to start or died is drawn here, and an exception raised in a copy is
+    raised here."""
+    from .figures import Style, shares  # (only when drawing: see the imports)
 
+    style = style or Style()
     mine, *others = shares(max(1, min(cores, len(names))), names)
-    copies = [(share, _fork(arguments, share)) for share in others]
+    copies = [(share, _fork(arguments, share, style)) for share in others]
     try:
-        _draw_share(arguments, mine)
+        _draw_share(arguments, mine, style)
     finally:  # every copy is done before the answer: the run then commits the folder
         answers = [(share, _answer_of(copy)) for share, copy in copies]
     for share, answer in answers:
         if isinstance(answer, Exception):
             raise answer
         if answer is None:
-            _draw_share(arguments, share)
+            _draw_share(arguments, share, style)
     return list(names)
 
 
-def _draw_share(arguments: tuple, share: tuple[str, ...]) -> list[str]:
+def _draw_share(arguments: tuple, share: tuple[str, ...], style: Style) -> list[str]:
     """:func:`dynamics.app.figures.scene_figures` of ``arguments`` for the figures ``share``."""
     from .figures import scene_figures  # (only when drawing: see the imports)
 
     pair, result, representatives, separation, folder = arguments
-    return scene_figures(pair, result, representatives, separation, folder, share)
+    return scene_figures(pair, result, representatives, separation, folder, share, style)
 
 
 def _cores() -> int:
@@ -261,7 +270,7 @@ def _die_with_parent(parent: int | None = None) -> None:
         os._exit(0)
 
 
-def _fork(arguments: tuple, share: tuple[str, ...]) -> tuple[int, int] | None:
+def _fork(arguments: tuple, share: tuple[str, ...], style: Style) -> tuple[int, int] | None:
     """A copy of this process that draws ``share`` and writes its answer (the names, or the
     exception) into a pipe: (its pid, the pipe's read end), or None if it could not start."""
     painter = os.getpid()
@@ -277,7 +286,7 @@ def _fork(arguments: tuple, share: tuple[str, ...]) -> tuple[int, int] | None:
             _die_with_parent(painter)
             os.close(read)
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-            answer: list[str] | Exception = _draw_share(arguments, share)
+            answer: list[str] | Exception = _draw_share(arguments, share, style)
         except Exception as exc:
             answer = exc
         finally:

@@ -1,5 +1,5 @@
 """What a run's results.json holds beside the impacts, for scene runs and streamed sweeps alike:
-the scene and the pair's constants, in JSON's own values."""
+the scene and the pair's constants, in JSON's own values; and what its tables' metadata says."""
 
 from __future__ import annotations
 
@@ -41,6 +41,18 @@ def scene_json(s: Scene, constants: jkr.JKRConstants) -> dict:
             "Fc_dmt": regime.dmt_pull_off_force(p),
         },
     }
+
+
+def table_metadata(s: Scene) -> dict:
+    """The file-level metadata of a run's Parquet tables, beside every column's unit
+    (dynamics.app.columns.Stream): the scene, its rule and the conventions."""
+    return dict(
+        scene=s.name,
+        separation=s.separation,
+        conventions="SI units; gamma is the surface energy (work of adhesion w = 2 gamma); "
+        "row i of outcomes and simulation is impact i, the impact column of trajectories "
+        "(a row a sample) names its row there",
+    )
 
 
 def finite_or_none(x: Any) -> Any:

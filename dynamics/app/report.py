@@ -58,8 +58,10 @@ def verification_table(r: ImpactResult, v_stick: float, contact_time_quadrature:
     """One row per impact: integrated against closed form, with the contact time against quadrature,
     and the energy budget's residual (KE_in − KE_out − W_branch − W_damping)/KE. A failed impact's
     row holds its status and the closed form: its integrated fields are NaN, no result."""
+    # with damping the closed form beside the integration is the elastic one: said in the header
+    closed_form = "e_n (elastic)" if r.damping != "none" else "e_n (closed)"
     head = (
-        f"{'v/v_s':>9} {'e_n (sim)':>17} {'e_n (closed)':>17} {'de_n':>9} {'E loss [J]':>12}"
+        f"{'v/v_s':>9} {'e_n (sim)':>17} {closed_form:>17} {'de_n':>9} {'E loss [J]':>12}"
         f" {'Ws [J]':>12} {'(dE-Ws)/KE':>10} {'W_damp [J]':>11} {'resid/KE':>9} {'t_c [s]':>12}"
         f" {'dt_c/t_c':>9} {'steps':>5}"
     )
@@ -138,18 +140,32 @@ def summary_line(r: ImpactResult) -> str:
         de = np.abs(np.where(r.stuck, 0.0, r.de_n)[ok]).max()
         dw = np.abs(np.asarray(r.dW)[ok] / kinetic).max()
         budget = np.abs(np.asarray(r.energy_residual)[ok] / kinetic).max()
+        # with damping the elastic closed form is no reference: de_n and dE - Ws are what the
+        # damping does, and the energy budget is the check
+        effect = " (the effect of damping)" if r.damping != "none" else ""
         deviations = (
-            f"max |de_n| = {de:.2e}, max |dE - Ws|/KE = {dw:.2e}, "
+            f"max |de_n| = {de:.2e}, max |dE - Ws|/KE = {dw:.2e}{effect}, "
             f"max |energy budget residual|/KE = {budget:.2e}"
         )
     else:
         deviations = "none succeeded"
     failed = f" ({len(r) - count} failed, left out)" if 0 < count < len(r) else ""
     return (
-        f"{len(r)} impacts{failed}: {deviations}; "
-        f"compile {t['compile']:.2f} s, run {t['run']:.3f} s "
+        f"{len(r)} impacts{failed}: {deviations}; {programs_made(t)}, run {t['run']:.3f} s "
         f"({1e6 * t['run'] / len(r):.1f} us per impact)"
     )
+
+
+def programs_made(timing: dict) -> str:
+    """How the run's programs were made, in the engine's words (``timing["programs"]``: one
+    "compiled" or "loaded" from the cache per program made; none where this process had them),
+    and the seconds it took: "loaded 1 program 0.05 s", "compiled 1 program 1.03 s"."""
+    made = timing.get("programs", [])
+    counts = [(how, made.count(how)) for how in ("compiled", "loaded") if how in made]
+    if not counts:
+        return "program already in memory"
+    words = " and ".join(f"{how} {n} program{'s' * (n > 1)}" for how, n in counts)
+    return f"{words} {timing['compile']:.2f} s"
 
 
 def summary_table(summary: dict) -> str:

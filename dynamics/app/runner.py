@@ -5,12 +5,15 @@ What each request costs (docs/scenes.md):
 * ``outcomes``: closed form only (8.122 and the energy balance), no time integration;
 * ``verification``: one compiled batch integration of every impact, no trajectory storage, and
   the contact time by quadrature, for the whole sweep at once;
-* ``trajectories``: the batch integrated with dense output, saved to ``trajectories.npz``;
+* ``trajectories``: the batch integrated with dense output, saved to ``trajectories.parquet``;
 * ``figures``: the batch integration (for the e_n points) and dense output for at most three
   representative impacts: in the batch itself for a sweep of at most DENSE_FIGURE_SWEEP impacts
   (one program instead of two), else in a batch of their own.
 
-JAX is imported only for a request that integrates: an ``outcomes`` scene needs numpy alone.
+Every run writes its per-impact tables, as a streamed sweep does (:func:`SceneRun.tables`:
+``outcomes.parquet``, ``simulation.parquet``, ``trajectories.parquet``, and CSV beside them where
+:func:`dynamics.app.sweep.writes_csv` says so). JAX is imported only for a request that integrates:
+an ``outcomes`` scene needs numpy (and pyarrow for its tables) alone.
 """
 
 from __future__ import annotations
@@ -24,14 +27,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..physics import jkr
-from ..physics.results import TRAJECTORY_FIELDS, ImpactOutcomes, ImpactResult
+from ..physics.results import ImpactOutcomes, ImpactResult
 from ..simulation.impact import simulate_impacts
-from . import figures, painter, report, sweep
+from . import columns, figures, painter, report, sweep
 from .columns import UNITS
-from .failures import Failures, succeeded, successes, summary_lines
+from .failures import Failures, Stopped, succeeded, successes, summary_lines
 from .output import OutputFolder
 from .painter import Painter
-from .records import finite_or_none, scene_json
+from .progress import ImpactBar, simulate_in_steps, steps
+from .records import finite_or_none, scene_json, table_metadata
 from .scene import Scene, solve_options
 
 if TYPE_CHECKING:
@@ -110,13 +114,28 @@ class SceneRun:
             self._table = made
         return made[2]
 
+    def tables(self) -> dict[str, dict[str, np.ndarray]]:
+        """The run's per-impact tables, by name, as a streamed sweep has them: ``outcomes`` (the
+        closed form), ``simulation`` (where it integrates: every per-impact field of the result,
+        and the contact time by quadrature) and ``trajectories`` (where asked for: a row a
+        sample)."""
+        out = {"outcomes": {k: np.asarray(v) for k, v in self.outcomes.items()}}
+        if self.result is not None:
+            out["simulation"] = columns.result_columns(self.result)
+            if self.contact_time_quadrature is not None:
+                out["simulation"]["contact_time_quadrature"] = self.contact_time_quadrature
+            if self.scene.wants("trajectories"):
+                out["trajectories"] = columns.trajectory_columns(self.result)
+        return out
+
     def as_json(self) -> dict:
         out = scene_json(self.scene, self.constants)
-        out["outcomes"] = {k: np.asarray(v).tolist() for k, v in self.outcomes.items()}
+        # a dict of equal-length lists each, which pandas.DataFrame takes as it is
+        for name, table in self.tables().items():
+            if name != "trajectories":
+                out[name] = {k: v.tolist() for k, v in table.items()}
         if self.result is not None:
-            out["simulation"] = self.result.as_dict() | {"timing": self.result.timing}
-            if self.contact_time_quadrature is not None:
-                out["simulation"]["contact_time_quadrature"] = self.contact_time_quadrature.tolist()
+            out["timing"] = self.result.timing
         if self.failures is not None:
             out["failures"] = self.failures.as_json()
         out["files"] = self.files
@@ -153,6 +172,10 @@ def run_scene(
         elif not painters:
             painters = painter.start()
         return _run(scene, folder, progress, client, painters)
+    except KeyboardInterrupt:  # Ctrl-C: the line the command prints (dynamics.cli)
+        if folder is None or folder.staging is None:  # no output of its own, or it is in place
+            raise
+        raise KeyboardInterrupt(f"nothing was written; {folder.given} is as it was") from None
     finally:
         try:  # the painters first: one may still be writing into the staging folder
             painter.close_all(painters)
@@ -170,13 +193,18 @@ def _run(
     painters: Sequence[Painter],
 ) -> SceneRun:
     phases = _Phases(scene, folder is not None, progress)
-    run = _compute(scene, progress, phases, client)
-    if folder is not None:
-        phases.next("writing the results")
-        _write_files(run, folder, painters)
-        painter.close_all(painters)  # every figure is drawn: none is writing into the staging
-        folder.commit()
-    phases.close()
+    try:
+        run = _compute(scene, progress, phases, client)
+        if folder is not None:
+            phases.next("writing the results")
+            try:
+                _write_files(run, folder, painters)
+            except OSError as exc:  # a full disk: nothing published, the folder as it was
+                raise Stopped(folder.write_failed(exc)) from None
+            painter.close_all(painters)  # every figure is drawn: none is writing into the staging
+            folder.commit()
+    finally:  # also when interrupted: the bar is cleared before the command says why
+        phases.close()
     return run
 
 
@@ -224,16 +252,19 @@ def _compute(
     dense = scene.wants("trajectories") or (scene.wants("figures") and v.size <= DENSE_FIGURE_SWEEP)
     if any(scene.wants(r) for r in ("verification", "trajectories", "figures")):
         phases.next(f"integrating {v.size} impact{'s' if v.size > 1 else ''}")
-        run.result = simulate_impacts(  # a failed impact is recorded, not raised: run.failures
-            pair,
-            v,
-            trajectory=dense,
-            samples=scene.samples,
-            progress=progress,
-            client=client,
-            throw=False,
-            **options,
-        )
+        # a bar over the impacts where it can move: a batch of more than one step
+        with ImpactBar(v.size, progress and len(steps(v.size, dense)) > 1) as bar:
+            run.result = simulate_in_steps(  # a failed impact is recorded, not raised
+                pair,
+                v,
+                bar.advance,
+                trajectory=dense,
+                samples=scene.samples,
+                progress=progress,
+                client=client,
+                throw=False,
+                **options,
+            )
     if scene.wants("verification"):
         phases.next("contact times by quadrature")
         run.contact_time_quadrature = jkr.contact_time(pair, v, rule)
@@ -284,16 +315,14 @@ def _write_files(run: SceneRun, folder: OutputFolder, painters: Sequence[Painter
     scene, staging = run.scene, folder.staging
     if staging is None:
         raise RuntimeError("the output folder was committed or discarded already")
-    names = ["results.json"] + [
-        name
-        for request, name in (
-            ("verification", "verification.txt"),
-            ("trajectories", "trajectories.npz"),
-        )
-        if scene.wants(request)
-    ]
+    tables = run.tables()
+    csv = [name for name in tables if name != "trajectories"] if sweep.writes_csv(scene) else []
+    writer = columns.Tables(staging, list(tables), table_metadata(scene), csv)
+    names = ["results.json", *writer.files]
+    names += ["verification.txt"] if scene.wants("verification") else []
     draws = scene.wants("figures") and bool(run.representatives)
-    names += list(figures.SCENE_FIGURES) if draws else []
+    style = figures.Style(scene.formats, scene.dpi)
+    names += figures.files(figures.SCENE_FIGURES, style) if draws else []
     run.files = [str(folder.path / n) for n in names]
     drawing: list[tuple[Painter | None, tuple[str, ...]]] = []
     if draws:  # handed over first, drawn while the rest is written
@@ -305,29 +334,18 @@ def _write_files(run: SceneRun, folder: OutputFolder, painters: Sequence[Painter
         job = (scene.pair, points, run.representatives, scene.separation, staging)
         shares = figures.shares(max(len(painters), 1))
         drawing = [
-            (p if p.send((*job, share)) else None, share) for p, share in zip(painters, shares)
+            (p if p.send((*job, share, style)) else None, share)
+            for p, share in zip(painters, shares)
         ]
         drawing += [(None, share) for share in shares[len(drawing) :]]
     (staging / "results.json").write_text(json.dumps(run.as_json(), indent=1))
     if scene.wants("verification"):
         (staging / "verification.txt").write_text(run.text() + "\n")
-    if scene.wants("trajectories"):
-        result = run.result
-        if result is None or not isinstance(result.trajectory, tuple):
-            raise RuntimeError("a trajectories run has no batch of trajectories to save")
-        arrays = {
-            f"impact{i}_{k}": getattr(t, k)
-            for i, t in enumerate(result.trajectory)
-            for k in TRAJECTORY_FIELDS
-        }
-        units = {name: UNITS[name] for name in ("v_impact", "status", *TRAJECTORY_FIELDS)}
-        np.savez_compressed(
-            staging / "trajectories.npz",
-            v_impact=result.v_impact,
-            status=np.asarray(result.status, dtype=str),  # a failed impact's times are NaN
-            units=np.array(json.dumps(units)),  # {quantity: unit}, as JSON
-            **arrays,
-        )
+    try:
+        for name, table in tables.items():
+            writer.append(name, columns.table(table))
+    finally:
+        writer.close()
     for p, share in drawing:  # any a painter did not draw (it failed or was missing): here
         if p is None or p.answer() is None:
-            figures.scene_figures(*job, share)
+            figures.scene_figures(*job, share, style)

@@ -6,8 +6,11 @@ problem is reported as :class:`SceneError` naming the key and its line before an
 
 from __future__ import annotations
 
+import difflib
 import re
+import sys
 import tomllib
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
 from functools import cached_property
 from importlib import resources
@@ -22,6 +25,7 @@ from ..physics import materials as library
 from ..physics import validation as check
 from ..physics.bodies import Material, Pair, Sphere, Wall
 from ..physics.damping import MODELS, Damping
+from .figures import DPI, DPI_RANGE, FORMATS
 from .speeds import Speeds
 
 #: What a scene can ask for, cheapest first (docs/scenes.md says what each one costs).
@@ -43,7 +47,7 @@ _KEYS = {
     },
     "impact": {"velocity", "v_over_v_stick", "gap"},
     "solver": {"method", "rtol", "atol", "max_steps"},
-    "output": {"requests", "samples", "chunk", "table"},
+    "output": {"requests", "samples", "chunk", "table", "formats", "dpi"},
 }
 _RANGE_KEYS = {"start", "stop", "num", "spacing"}
 
@@ -72,8 +76,13 @@ class Scene:
     samples: int = 400
     #: Impacts a chunk of a streamed sweep (dynamics.app.sweep); None: the sweep's default.
     chunk: int | None = None
-    #: A streamed sweep also writes its tables as CSV (every impact, a line each).
-    table: bool = True
+    #: Whether the run also writes its tables as CSV beside the Parquet files (every impact, a line
+    #: each); None: only a run that is not streamed (dynamics.app.sweep.writes_csv).
+    table: bool | None = None
+    #: The file formats of each figure (of dynamics.app.figures.FORMATS) and their resolution
+    #: [dots per inch] (PNG; the vector formats keep it for any raster part).
+    formats: tuple[str, ...] = ("png",)
+    dpi: int = DPI
 
     def wants(self, request: str) -> bool:
         return request in self.requests
@@ -108,6 +117,7 @@ def default_scene() -> Scene:
 
 def parse_scene(text: str, source: str = "<scene>") -> Scene:
     """Parse and validate a scene; raises :class:`SceneError` naming the key and its line."""
+    where = _Locator(text, source)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -116,53 +126,135 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         raise SceneError(
             f"{source}: nested too deeply to be a scene (arrays or tables inside each other)"
         ) from None
-    where = _Locator(text, source)
+    except ValueError:  # Python's limit on int-from-string digits, raised deep inside tomllib
+        raise where.too_many_digits() from None
+    _reject_huge_integers(data, (), where)
     try:
         return _build(data, where, source)
     except SceneError:
         raise
     except check.InputError as exc:  # a value rejected by the physics classes
-        raise SceneError(f"{source}: {exc}") from None
+        raise where.located(str(exc)) from None
+
+
+#: A TOML key: bare, or quoted; and a dotted key (``a.b."c d"``).
+_KEY = r"""(?:[A-Za-z0-9_-]+|"[^"]*"|'[^']*')"""
+_DOTTED = rf"{_KEY}(?:\s*\.\s*{_KEY})*"
 
 
 class _Locator:
-    """Finds the line of ``table.key`` in the scene text, for error messages."""
+    """Finds the line of ``table.key`` in the scene text, for error messages: tomllib gives lines
+    for syntax errors only, so each line's full key path (its table header's, then its own dotted
+    key) is read from the text."""
 
     def __init__(self, text: str, source: str):
-        self.lines, self.source = text.splitlines(), source
+        self.source = source
+        self.lines = text.splitlines()
+        self.paths: list[tuple[int, tuple[str, ...]]] = []  # (line, full key path) of each key
+        table: tuple[str, ...] = ()
+        for number, raw in enumerate(self.lines, start=1):
+            header = re.match(rf"\s*\[\[?\s*({_DOTTED})\s*\]", raw)
+            key = None if header else re.match(rf"\s*({_DOTTED})\s*=", raw)
+            if header:
+                table = _split(header.group(1))
+                self.paths.append((number, table))
+            elif key:
+                self.paths.append((number, table + _split(key.group(1))))
 
     def line(self, table: str, key: str | None) -> int | None:
-        current = ""
-        for number, raw in enumerate(self.lines, start=1):
-            line = raw.split("#", 1)[0].strip()
-            header = re.fullmatch(r"\[\s*([^\]]+?)\s*\]", line)
-            if header:
-                current = header.group(1).replace('"', "")
-                if key is None and current == table:
+        """The first line that defines ``table.key`` or something inside it; if none does, the
+        line of the nearest table around it that is written (a missing key: its table's header);
+        None where not even the table is in the file."""
+        target = tuple(table.split(".")) if table else ()
+        target += (key,) if key is not None else ()
+        for n in range(len(target), 0, -1):
+            for number, path in self.paths:
+                if path[:n] == target[:n]:
                     return number
-                continue
-            if (
-                key is not None
-                and current == table
-                and re.match(rf'"?{re.escape(key)}"?\s*=', line)
-            ):
-                return number
         return None
 
     def error(
         self, table: str, key: str | None, message: str, *, named: bool = False
     ) -> SceneError:
         """A SceneError at ``table.key``; ``named`` if ``message`` already starts with the key."""
-        line = self.line(table, key)
-        at = f", line {line}" if line else ""
         name = "" if named else ".".join(x for x in (table, key) if x) + ": "
-        return SceneError(f"{self.source}{at}: {name}{message}")
+        return self.at([self.line(table, key)], f"{name}{message}")
+
+    def at(self, lines: Sequence[int | None], message: str) -> SceneError:
+        """A SceneError at the lines ``lines`` (those that are None left out)."""
+        known = sorted({n for n in lines if n is not None})
+        at = f", line{'s' * (len(known) > 1)} {', '.join(map(str, known))}" if known else ""
+        return SceneError(f"{self.source}{at}: {message}")
+
+    def located(self, message: str) -> SceneError:
+        """A SceneError for ``message`` from the physics (an InputError), at the line of the key
+        it starts with (``materials.x.E = ...``), or of the bodies and the contact for a
+        combination of them that is refused (``pair: ...``)."""
+        first = re.match(r"[A-Za-z_][\w.]*", message)
+        name = first.group(0) if first else ""
+        if name in ("pair", "sphere", "wall"):
+            return self.at([self.line(t, None) for t in ("body1", "body2", "contact")], message)
+        table, _, key = name.rpartition(".")
+        return self.at([self.line(table, key) if name else None], message)
+
+    def too_many_digits(self) -> SceneError:
+        """The error for an integer of more digits than Python converts
+        (``sys.get_int_max_str_digits``), at its line: tomllib raises a bare ValueError."""
+        limit = sys.get_int_max_str_digits()
+        for number, raw in enumerate(self.lines, start=1):
+            digits = max((len(m.replace("_", "")) for m in re.findall(r"\d[\d_]*", raw)), default=0)
+            if digits > limit:
+                path = next((".".join(p) for n, p in self.paths if n == number), "a value")
+                return self.at(
+                    [number],
+                    f"{path} is an integer of {digits} digits; valid range: a number of at most "
+                    f"{limit} digits (and within ±1.8e308, a float's range)",
+                )
+        return SceneError(f"{self.source}: an integer has more than {limit} digits")
 
     def real(self, table: str, key: str, value: object, **bounds: Any) -> float:
         try:
             return check.real(f"{table}.{key}", value, **bounds)
         except check.InputError as exc:
             raise self.error(table, key, str(exc), named=True) from None
+
+
+def _split(dotted: str) -> tuple[str, ...]:
+    """The parts of a dotted TOML key, unquoted."""
+    return tuple(part.strip("\"'") for part in re.findall(_KEY, dotted))
+
+
+def _reject_huge_integers(value: object, path: tuple[str, ...], where: _Locator) -> None:
+    """Refuse any integer beyond a float's range (|x| ≥ 2**1024): no value of a scene can be one,
+    and its digits (up to Python's limit of 4300) would fill the error message of a range check."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            _reject_huge_integers(item, (*path, key), where)
+    elif isinstance(value, list):
+        for item in value:
+            _reject_huge_integers(item, path, where)
+    elif isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 2**1024:
+        table, key = ".".join(path[:-1]), path[-1]
+        digits = len(str(abs(value)))
+        raise where.error(
+            table,
+            key,
+            f"an integer of {digits} digits is out of range; valid range: within ±1.8e308 "
+            "(a float's range)",
+        )
+
+
+def _first_not_in(values: object, valid: Sequence[str]) -> object:
+    """The first of the list ``values`` that is not in ``valid``; None for anything else."""
+    return next((v for v in values if v not in valid), None) if isinstance(values, list) else None
+
+
+def _did_you_mean(word: object, choices: Iterable[str]) -> str:
+    """ " (did you mean 'x'?)" where ``word`` is close to one of ``choices`` (difflib), else ""."""
+    if not isinstance(word, str):
+        return ""
+    close = difflib.get_close_matches(word, list(choices), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def _build(data: dict, where: _Locator, source: str) -> Scene:
@@ -182,8 +274,8 @@ def _build(data: dict, where: _Locator, source: str) -> Scene:
         raise where.error(
             "contact",
             "separation",
-            f"{separation!r} is not valid; choose one of "
-            f"{', '.join(map(repr, jkr.SEPARATION_RULES))}",
+            f"{separation!r} is not valid{_did_you_mean(separation, jkr.SEPARATION_RULES)}; "
+            f"choose one of {', '.join(map(repr, jkr.SEPARATION_RULES))}",
         )
     s0 = where.real(
         "contact",
@@ -191,16 +283,22 @@ def _build(data: dict, where: _Locator, source: str) -> Scene:
         contact.get("equilibrium_separation", hamaker.CUTOFF),
         low=0.0,
     )
-    pair = Pair(body1, body2, _gamma(contact, s0, where), s0=s0)
+    gamma = _gamma(contact, s0, where)
+    try:
+        pair = Pair(body1, body2, gamma, s0=s0)
+    except check.InputError as exc:  # a combination of the bodies and the contact
+        raise where.located(str(exc)) from None
     speeds = _velocities(data.get("impact", {}), pair, separation, where)
     impact = data.get("impact", {})
     solver = _solver(data.get("solver", {}), where)
     requests = data.get("output", {}).get("requests", ["outcomes", "verification"])
     if not isinstance(requests, list) or not requests or any(r not in REQUESTS for r in requests):
+        unknown = _first_not_in(requests, REQUESTS)
         raise where.error(
             "output",
             "requests",
-            f"{requests!r} is not valid; give a non-empty list of {', '.join(map(repr, REQUESTS))}",
+            f"{requests!r} is not valid{_did_you_mean(unknown, REQUESTS)}; give a non-empty list "
+            f"of {', '.join(map(repr, REQUESTS))}",
         )
     name = data.get("name", Path(source).stem)
     if not isinstance(name, str):
@@ -226,14 +324,16 @@ def _damping(contact: dict, where: _Locator) -> Damping:
         raise where.error(
             "contact",
             "damping",
-            f"{model!r} is not valid; choose one of {', '.join(map(repr, MODELS))}",
+            f"{model!r} is not valid{_did_you_mean(model, MODELS)}; choose one of "
+            f"{', '.join(map(repr, MODELS))}",
         )
     eta = where.real("contact", "eta_n", contact.get("eta_n", 0.0), low=0.0, low_open=False)
     try:
         return Damping(model, eta)
     except check.InputError as exc:
         key = "damping" if str(exc).startswith("damping model") else "eta_n"
-        raise where.error("contact", key, f"contact.{exc}", named=True) from None
+        hint = _did_you_mean(model, MODELS) if key == "damping" else ""
+        raise where.error("contact", key, f"contact.{exc}{hint}", named=True) from None
 
 
 #: [output] keys that are integers, with their valid ranges.
@@ -241,8 +341,9 @@ _OUTPUT_SIZES = {"samples": (2, 100_000), "chunk": (1, 10**7)}
 
 
 def _output_sizes(table: dict, where: _Locator) -> dict:
-    """``samples``, ``chunk`` and ``table`` of [output], where given, checked."""
-    out = {}
+    """``samples``, ``chunk``, ``table``, ``formats`` and ``dpi`` of [output], where given,
+    checked."""
+    out: dict[str, Any] = {}
     for key, (low, high) in _OUTPUT_SIZES.items():
         if key in table:
             value = table[key]
@@ -262,7 +363,35 @@ def _output_sizes(table: dict, where: _Locator) -> dict:
                 "output", "table", f"output.table = {value!r} is not true or false", named=True
             )
         out["table"] = table["table"]
+    if "formats" in table:
+        out["formats"] = _formats(table["formats"], where)
+    if "dpi" in table:
+        value, (low, high) = table["dpi"], DPI_RANGE
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise where.error(
+                "output",
+                "dpi",
+                f"output.dpi = {value!r} is not valid; valid range: integer in [{low}, {high}]",
+                named=True,
+            )
+        out["dpi"] = value
     return out
+
+
+def _formats(value: object, where: _Locator) -> tuple[str, ...]:
+    """output.formats: a non-empty list of FORMATS (a single string is taken as a list of one)."""
+    given = [value] if isinstance(value, str) else value
+    if not isinstance(given, list) or not given or any(f not in FORMATS for f in given):
+        wrong = _first_not_in(given, FORMATS)
+        shown = repr(value) if wrong is None else repr(wrong)
+        raise where.error(
+            "output",
+            "formats",
+            f"output.formats = {value!r}: {shown} is not a figure format"
+            f"{_did_you_mean(wrong, FORMATS)}; valid formats: {', '.join(map(repr, FORMATS))}",
+            named=True,
+        )
+    return tuple(dict.fromkeys(given))
 
 
 #: Scene keys of [solver] and the settings they give (dynamics.numerics.settings).
@@ -279,15 +408,20 @@ def _solver(table: dict, where: _Locator) -> dict:
                 setting, table.get(key, settings.DEFAULTS[setting]), f"solver.{key}"
             )
         except check.InputError as exc:
-            raise where.error("solver", key, str(exc), named=True) from None
+            hint = _did_you_mean(table.get(key), settings.SOLVER_NAMES) if key == "method" else ""
+            raise where.error("solver", key, f"{exc}{hint}", named=True) from None
     return out
 
 
 def _reject_unknown(table: dict, known: set[str], name: str, where: _Locator) -> None:
-    for key in table:
+    for key, value in table.items():
         if key not in known:
+            what = "table" if isinstance(value, dict) else "key"
+            hint = _did_you_mean(key, known)
             raise where.error(
-                name, key, f"unknown key; known keys here: {', '.join(sorted(known))}"
+                name,
+                key,
+                f"unknown {what}{hint}; known here: {', '.join(sorted(known))}",
             )
 
 
@@ -322,11 +456,12 @@ def _body(table: dict | None, name: str, materials: dict[str, Material], where: 
             or material.strip().lower().replace(" ", "_").replace("-", "_") not in library.names()
         ):
             known = ", ".join(sorted(materials)) or "none"
+            hint = _did_you_mean(material, [*materials, *library.names()])
             raise where.error(
                 name,
                 "material",
                 f"{material!r} is neither a material of this scene (defined: {known}) "
-                f"nor in the material library ({', '.join(library.names())})",
+                f"nor in the material library ({', '.join(library.names())}){hint}",
             )
         materials = {**materials, material: library.material(material)}
     wall = table.get("wall", False)
@@ -357,11 +492,11 @@ def _gamma(contact: dict, s0: float, where: _Locator) -> float:
     Table 8.2 entry {material, against, medium}; the last two through (8.113) at s0."""
     given = [key for key in _GAMMA_SOURCES if key in contact]
     if len(given) != 1:
-        raise where.error(
-            "contact",
-            None,
-            "give exactly one of gamma (Fc = 3·pi·gamma·R*), work_of_adhesion (w = 2·gamma), "
-            "hamaker_constant [J] or hamaker = {material, against, medium} (Table 8.2)",
+        raise where.at(
+            [where.line("contact", key) for key in given] or [where.line("contact", None)],
+            "contact: give exactly one of gamma (Fc = 3·pi·gamma·R*), work_of_adhesion "
+            "(w = 2·gamma), hamaker_constant [J] or hamaker = {material, against, medium} "
+            f"(Table 8.2): {_given(given)}",
         )
     key = given[0]
     if key == "gamma":
@@ -386,8 +521,12 @@ def _gamma(contact: dict, s0: float, where: _Locator) -> float:
 
 
 def _velocities(impact: dict, pair: Pair, separation: str, where: _Locator) -> Speeds:
-    if ("velocity" in impact) == ("v_over_v_stick" in impact):
-        raise where.error("impact", None, "give exactly one of velocity [m/s] and v_over_v_stick")
+    given = [key for key in ("velocity", "v_over_v_stick") if key in impact]
+    if len(given) != 1:
+        raise where.at(
+            [where.line("impact", key) for key in given] or [where.line("impact", None)],
+            f"impact: give exactly one of velocity [m/s] and v_over_v_stick: {_given(given)}",
+        )
     key = "velocity" if "velocity" in impact else "v_over_v_stick"
     speeds = _list_or_range(impact[key], key, where)
     if key == "v_over_v_stick":
@@ -402,6 +541,15 @@ def _velocities(impact: dict, pair: Pair, separation: str, where: _Locator) -> S
             return Speeds(listed=speeds.listed * v_stick)
         speeds = replace(speeds, factor=v_stick)
     return speeds
+
+
+def _given(keys: Sequence[str]) -> str:
+    """What was given of keys of which exactly one is wanted: "got x and y", "got none"."""
+    if not keys:
+        return "got none"
+    return "got " + (
+        " and ".join(keys) if len(keys) < 3 else ", ".join(keys[:-1]) + f" and {keys[-1]}"
+    )
 
 
 def _list_or_range(value, key: str, where: _Locator) -> Speeds:
@@ -419,7 +567,10 @@ def _list_or_range(value, key: str, where: _Locator) -> Speeds:
             )
         if spacing not in ("log", "linear"):
             raise where.error(
-                "impact", key, f"spacing = {spacing!r} is not valid; choose 'log' or 'linear'"
+                "impact",
+                key,
+                f"spacing = {spacing!r} is not valid{_did_you_mean(spacing, ('log', 'linear'))}; "
+                "choose 'log' or 'linear'",
             )
         return Speeds(start=start, stop=stop, num=num, spacing=spacing)
     if not isinstance(value, list):

@@ -30,7 +30,8 @@ import json
 import tempfile
 import time
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -39,13 +40,15 @@ import numpy as np
 from ..engine.distributed import map_chunks
 from ..engine.provenance import code_version
 from ..physics import jkr
-from ..physics.results import BATCH_LEVEL, TRAJECTORY_FIELDS, ImpactResult
+from ..physics.results import TRAJECTORY_FIELDS
+from ..physics.validation import InputError
 from ..simulation.impact import simulate_impacts
 from . import columns, figures, report
 from .chunks import ChunkStore, remove_abandoned, store_folder
-from .failures import Failures, successes, summary_lines
-from .output import OutputFolder, remove_tree
-from .records import finite_or_none, scene_json
+from .failures import Failures, Stopped, successes, summary_lines
+from .output import OutputFolder, remove_tree, unusable
+from .progress import Advance, ImpactBar, add_timing, steps
+from .records import finite_or_none, scene_json, table_metadata
 from .scene import Scene, solve_options
 from .sweep_summary import Picks, Summary
 
@@ -58,10 +61,9 @@ STREAM_ABOVE = 10_000
 TRAJECTORIES_ABOVE = 100
 #: Impacts a chunk: the closed form and the integration (a multiple of the program width, 512).
 CHUNK = 65_536
-#: Bytes of trajectory samples a chunk may hold (8 quantities of 2·samples float64 an impact).
+#: Bytes of trajectory samples a chunk may hold (8 quantities of 2·samples float64 an impact in
+#: contact, and at most 99 points of the flights before and after).
 TRAJECTORY_CHUNK_BYTES = 16 * 2**20
-# A trajectory's quantities (results.TRAJECTORY_FIELDS) are stored as fixed-size lists of
-# 2·samples points (the contact phase).
 
 
 def streamed(scene: Scene) -> bool:
@@ -82,6 +84,13 @@ def chunk_size(scene: Scene) -> int:
             min(CHUNK, TRAJECTORY_CHUNK_BYTES // (len(TRAJECTORY_FIELDS) * 8 * 2 * scene.samples)),
         )
     return CHUNK
+
+
+def writes_csv(scene: Scene) -> bool:
+    """Whether a run writes its tables as CSV beside the Parquet files: as ``[output] table``
+    says, and where it says nothing, only a run that is not streamed (a streamed sweep's CSV is
+    ~3.5 times its Parquet and about half its time: 165 MB beside 47 MB for 10^6 outcomes)."""
+    return scene.table if scene.table is not None else not streamed(scene)
 
 
 def integrates(scene: Scene) -> bool:
@@ -123,60 +132,56 @@ def scene_key(scene: Scene, size: int) -> str:
 
 
 def compute_chunk(
-    scene: Scene, index: int, size: int
+    scene: Scene, index: int, size: int, advance: Advance | None = None
 ) -> tuple[dict[str, dict[str, np.ndarray]], dict]:
     """The tables of chunk ``index`` (impacts index·size to (index+1)·size − 1), by name, and the
-    integration's timing. A pure function of its arguments: what a worker runs."""
+    integration's timing. A pure function of its arguments: what a worker runs. The chunk is
+    computed a step at a time (:func:`dynamics.app.progress.steps`, a cut fixed by the chunk's
+    size alone: every process computes the same bits), and each step's impacts are told to
+    ``advance`` (a progress bar) as it is finished."""
     lo = index * size
     v = scene.speeds.chunk(lo, lo + size)
-    tables = {"outcomes": dict(jkr.impact_outcomes(scene.pair, v, scene.separation))}
+    parts: list[dict[str, dict[str, np.ndarray]]] = []
     timing: dict = {}
-    if integrates(scene):
-        result = simulate_impacts(  # a failed impact is recorded in its status column
-            scene.pair,
-            v,
-            trajectory=scene.wants("trajectories"),
-            samples=scene.samples,
-            throw=False,
-            **solve_options(scene),
-        )
-        tables["simulation"] = result_columns(result)
-        if scene.wants("verification"):
-            tables["simulation"]["contact_time_quadrature"] = jkr.contact_time(
-                scene.pair, v, scene.separation
-            )
-        if scene.wants("trajectories"):
-            tables["trajectories"] = trajectory_columns(result, lo, scene.samples)
-        timing = result.timing or {}
-    return tables, timing
-
-
-def result_columns(result: ImpactResult) -> dict[str, np.ndarray]:
-    """Every per-impact field of a batch result, by name (a new field flows through)."""
-    return {
-        f.name: np.asarray(getattr(result, f.name))
-        for f in fields(result)
-        if f.name not in BATCH_LEVEL
+    for step in steps(v.size, scene.wants("trajectories")):
+        tables, step_timing = _step_tables(scene, v[step], lo + step.start)
+        parts.append(tables)
+        add_timing(timing, step_timing)
+        if advance is not None:
+            advance(step.stop - step.start)
+    joined = {
+        name: {
+            column: np.concatenate([p[name][column] for p in parts]) for column in parts[0][name]
+        }
+        for name in parts[0]
     }
+    return joined, (timing if integrates(scene) else {})
 
 
-def trajectory_columns(result: ImpactResult, first: int, samples: int) -> dict[str, np.ndarray]:
-    """The contact phase of every trajectory, 2·samples points an impact, as (impacts, 2·samples)
-    arrays; the flights before and after are exact straight lines given by the scalar fields
-    (t_contact, v_impact; t_separation, alpha_end, v_rebound)."""
-    trajectories = result.trajectory
-    if not isinstance(trajectories, tuple):
-        raise ValueError("trajectory_columns needs a batch result run with trajectory=True")
-    points = 2 * samples
-    out = {"impact": np.arange(first, first + len(result), dtype=np.int64)}
-    starts = [
-        int(np.searchsorted(tr.t, t0)) for tr, t0 in zip(trajectories, np.asarray(result.t_contact))
-    ]
-    for name in TRAJECTORY_FIELDS:
-        out[name] = np.stack(
-            [getattr(tr, name)[s : s + points] for tr, s in zip(trajectories, starts)]
+def _step_tables(
+    scene: Scene, v: np.ndarray, first: int
+) -> tuple[dict[str, dict[str, np.ndarray]], dict]:
+    """The tables of the impacts at speeds ``v``, the first of which is impact ``first`` of the
+    sweep, and the integration's timing."""
+    tables = {"outcomes": dict(jkr.impact_outcomes(scene.pair, v, scene.separation))}
+    if not integrates(scene):
+        return tables, {}
+    result = simulate_impacts(  # a failed impact is recorded in its status column
+        scene.pair,
+        v,
+        trajectory=scene.wants("trajectories"),
+        samples=scene.samples,
+        throw=False,
+        **solve_options(scene),
+    )
+    tables["simulation"] = columns.result_columns(result)
+    if scene.wants("verification"):
+        tables["simulation"]["contact_time_quadrature"] = jkr.contact_time(
+            scene.pair, v, scene.separation
         )
-    return out
+    if scene.wants("trajectories"):
+        tables["trajectories"] = columns.trajectory_columns(result, first)
+    return tables, result.timing or {}
 
 
 # --- the run ---
@@ -267,13 +272,24 @@ def run_sweep(
         count = -(-scene.speeds.size // size)
         run = SweepRun(scene, jkr.jkr_constants(scene.pair), count, size, 0)
         start = time.perf_counter()
-        run.computed = _fill(store, scene, size, count, progress, client, run.timing)
-        run.timing["chunks"] = time.perf_counter() - start
-        start = time.perf_counter()
-        staging = folder.staging if folder is not None else temporary
-        if staging is None:
-            raise RuntimeError("the output folder has no staging folder: committed or discarded")
-        _assemble(run, store, staging, folder, progress)
+        try:
+            run.computed = _fill(store, scene, size, count, progress, client, run.timing)
+            run.timing["chunks"] = time.perf_counter() - start
+            start = time.perf_counter()
+            staging = folder.staging if folder is not None else temporary
+            if staging is None:
+                raise RuntimeError(
+                    "the output folder has no staging folder: committed or discarded"
+                )
+            _assemble(run, store, staging, folder, progress)
+        except KeyboardInterrupt:  # Ctrl-C: the line the command prints (dynamics.cli)
+            raise KeyboardInterrupt(_interrupted(store, count, folder)) from None
+        except (OSError, InputError) as exc:  # a full disk, a lost cluster: the chunks are kept
+            why = (
+                f"a file could not be written: {unusable(exc)}" if isinstance(exc, OSError) else exc
+            )
+            kept = _interrupted(store, count, folder)
+            raise Stopped(f"the sweep stopped: {why}; {kept}", folder is not None) from None
         run.timing["writing"] = time.perf_counter() - start
         if folder is not None:
             folder.commit()
@@ -286,6 +302,20 @@ def run_sweep(
     return run
 
 
+def _interrupted(store: ChunkStore, count: int, folder: OutputFolder | None) -> str:
+    """What a sweep interrupted before its output was in place leaves: its finished chunks, kept
+    for the next run (a chunk being stored when the interrupt came is cleared, by opening the
+    store again), or nothing where the run had no output folder."""
+    ChunkStore(store.folder, store.key, store.tables)
+    kept = sum(1 for entry in store.folder.iterdir() if entry.name.startswith("chunk-"))
+    if folder is None:
+        return f"{kept} of {count} chunks were computed; nothing was kept (no output folder)"
+    return (
+        f"{kept} of {count} chunks kept in {store.folder}; run the same command to resume "
+        f"({folder.given} is as it was)"
+    )
+
+
 def _fill(
     store: ChunkStore,
     scene: Scene,
@@ -295,17 +325,23 @@ def _fill(
     client: Client | None,
     timing: dict,
 ) -> int:
-    """Compute the chunks missing from ``store``; the number computed."""
+    """Compute the chunks missing from ``store``; the number computed. With ``progress``, a bar
+    counts their impacts: here each step of a chunk as it is finished, on a cluster each chunk
+    as it comes back."""
     missing = [i for i in range(count) if not store.has(i)]
-    if client is not None:
-        done = map_chunks(client, compute_chunk, scene, size, missing)
-    else:
-        done = ((i, compute_chunk(scene, i, size)) for i in missing)
-    for index, (tables, chunk_timing) in _progress(done, len(missing), progress, "computing"):
-        store.put(index, tables)
-        for name in ("compile", "run"):
-            timing[name] = timing.get(name, 0.0) + chunk_timing.get(name, 0.0)
-        timing.setdefault("programs", []).extend(chunk_timing.get("programs", []))
+    impacts = {i: min(size, scene.speeds.size - i * size) for i in missing}
+    doing = "integrating" if integrates(scene) else "closed form"
+    with ImpactBar(sum(impacts.values()), progress, doing) as bar:
+        if client is not None:
+            done = map_chunks(client, compute_chunk, scene, size, missing)
+        else:
+            work = partial(compute_chunk, advance=bar.advance) if bar.shown else compute_chunk
+            done = ((i, work(scene, i, size)) for i in missing)
+        for index, (tables, chunk_timing) in done:
+            store.put(index, tables)
+            add_timing(timing, chunk_timing)
+            if client is not None:
+                bar.advance(impacts[index])
     return len(missing)
 
 
@@ -324,18 +360,8 @@ def _assemble(
     results.json and the figures."""
     scene = run.scene
     names = tables_of(scene)
-    about = dict(
-        scene=scene.name,
-        separation=scene.separation,
-        conventions="SI units; gamma is the surface energy (work of adhesion w = 2 gamma); "
-        "trajectories hold the contact phase, 2*samples points",
-    )
-    streams = {name: columns.Stream(staging / f"{name}.parquet", about) for name in names}
-    csv = {
-        name: columns.CsvTable(staging / f"{name}.csv")
-        for name in names
-        if name != "trajectories" and scene.table
-    }
+    csv = [name for name in names if name != "trajectories" and writes_csv(scene)]
+    tables = columns.Tables(staging, names, table_metadata(scene), csv)
     summaries = {name: Summary() for name in names if name != "trajectories"}
     picks = Picks(scene.speeds.size, run.v_stick)
     picked_from = "simulation" if "simulation" in names else "outcomes"
@@ -344,22 +370,18 @@ def _assemble(
         for index in _progress(range(run.chunks), run.chunks, progress, "writing"):
             for name in names:
                 arrow_table = store.table(index, name)
-                streams[name].append(arrow_table)
+                tables.append(name, arrow_table)
                 if name in summaries:
                     values = columns.numpy_columns(arrow_table)
                     summaries[name].add(values)
-                    if name in csv:
-                        csv[name].append(arrow_table)
                     if name == picked_from:
                         picks.add(index * run.chunk, values)
                     if name == "simulation" and run.failures is not None:
                         run.failures.add(values["status"], values["v_impact"])
     finally:
-        writers: list[columns.Stream | columns.CsvTable] = [*streams.values(), *csv.values()]
-        for writer in writers:
-            writer.close()
+        tables.close()
     run.summary = {name: summary.result() for name, summary in summaries.items()}
-    written = [*(f"{n}.parquet" for n in names), *(f"{n}.csv" for n in csv)]
+    written = list(tables.files)
     if scene.wants("figures"):
         written += _figures(scene, picks, staging)
     written.append("results.json")
@@ -385,7 +407,13 @@ def _figures(scene: Scene, picks: Picks, staging: Path) -> list[str]:
     representatives = successes(traced)
     if not representatives:
         return []
+    style = figures.Style(scene.formats, scene.dpi)
     figures.scene_figures(
-        scene.pair, picks.restitution(), representatives, scene.separation, staging
+        scene.pair,
+        picks.restitution(),
+        representatives,
+        scene.separation,
+        staging,
+        style=style,
     )
-    return list(figures.SCENE_FIGURES)
+    return figures.files(figures.SCENE_FIGURES, style)

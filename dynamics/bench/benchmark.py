@@ -28,6 +28,7 @@ import multiprocessing
 import os
 import platform
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -471,11 +472,23 @@ def lammps_rows(
 
 
 def _in_fresh_process(function, *args):
-    """``function(*args)`` in a fresh (spawned) process, for LAMMPS (see :func:`lammps_rows`)."""
-    with ProcessPoolExecutor(
-        max_workers=1, mp_context=multiprocessing.get_context("spawn")
-    ) as pool:
+    """``function(*args)`` in a fresh (spawned) process, for LAMMPS (see :func:`lammps_rows`).
+    The process ignores Ctrl-C, which reaches it too from a terminal (it would print a traceback
+    of its own); an interrupted benchmark ends it here instead."""
+    pool = ProcessPoolExecutor(
+        max_workers=1,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=signal.signal,
+        initargs=(signal.SIGINT, signal.SIG_IGN),
+    )
+    try:
         return pool.submit(function, *args).result()
+    except KeyboardInterrupt:
+        for process in list((pool._processes or {}).values()):
+            process.terminate()
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _lammps_rows(case: Case, steps_per_contact, damping=None) -> tuple[list[Row], str]:
@@ -738,15 +751,21 @@ def run_benchmark(out: str | Path = "benchmark", quick: bool = False) -> dict:
         damped=[asdict(r) for r in damped],
     )
     out.mkdir(parents=True, exist_ok=True)
-    (out / "benchmark.json").write_text(json.dumps(report, indent=1, default=float))
-    (out / "benchmark.md").write_text(markdown(report))
-    figure(rows, out / "benchmark.png")
-    figure(
-        damped,
-        out / "benchmark_damped.png",
-        title="Work–precision with viscoelastic damping, pull_off rule",
-        xlabel="max |e_n − reference (rtol 1e-14)|",
-    )
+    # each file is written whole under a temporary name, then renamed into place: an interrupted
+    # benchmark (Ctrl-C) leaves every file complete, the new one or the earlier
+    with tempfile.TemporaryDirectory(prefix=".benchmark-", dir=out) as tmp:
+        staged = Path(tmp)
+        (staged / "benchmark.json").write_text(json.dumps(report, indent=1, default=float))
+        (staged / "benchmark.md").write_text(markdown(report))
+        figure(rows, staged / "benchmark.png")
+        figure(
+            damped,
+            staged / "benchmark_damped.png",
+            title="Work–precision with viscoelastic damping, pull_off rule",
+            xlabel="max |e_n − reference (rtol 1e-14)|",
+        )
+        for file in sorted(staged.iterdir()):
+            os.replace(file, out / file.name)
     return report
 
 
@@ -953,20 +972,23 @@ def _duration(seconds: float) -> str:
 def figure(
     rows: list[Row],
     path: Path,
-    title: str = "Work–precision, default pair, v/v_s 1.01–100 (dashed: one call per impact)",
+    title: str = "Work–precision, default pair, v/v_s 1.01–100",
     xlabel: str = "max |e_n − closed form|",
 ) -> None:
-    import matplotlib
+    """Run time per impact against error, a line per method and mode (solid: a batch, dashed: one
+    call per impact), and the floors (dotted: what needs no integration), each named in the
+    legend. Drawn on a Figure of its own (no pyplot: no global figure or backend is set)."""
+    from matplotlib import colormaps
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(8.0, 6.0))
+    fig = Figure(figsize=(8.0, 6.0))
+    ax = fig.subplots()
     groups: dict[tuple[str, str], list[Row]] = {}
     for r in rows:
         if r.mode != "floor":
             groups.setdefault((r.method, r.mode), []).append(r)
-    colors = plt.get_cmap("tab20")  # 20 listed colours: colors(k) is the k-th, as RGBA
+    colors = colormaps["tab20"]  # 20 listed colours: colors(k) is the k-th, as RGBA
     for i, ((method, mode), group) in enumerate(groups.items()):
         group = sorted(group, key=lambda r: r.max_de_n)
         style = "--" if mode == "single" else "-"
@@ -979,12 +1001,20 @@ def figure(
             color=colors((2 * i) % 20 if i < 10 else (2 * i + 1) % 20),
             label=f"{method} ({mode})",
         )
-    for r in rows:
-        if r.mode == "floor":
-            ax.axhline(r.seconds_per_impact, color="0.5", ls=":", lw=1)
-            ax.annotate(r.method, (1e-15, r.seconds_per_impact), fontsize=7, va="bottom")
+    floors = [r for r in rows if r.mode == "floor"]
+    for r in floors:
+        ax.axhline(r.seconds_per_impact, color="0.5", ls=":", lw=1)
+        ax.annotate(r.method, (1e-15, r.seconds_per_impact), fontsize=7, va="bottom")
+    key = [
+        Line2D([], [], color="k", ls="-", label="solid: a batch a call (C: the C core's loop)"),
+        Line2D([], [], color="k", ls="--", label="dashed: one call per impact"),
+    ]
+    if floors:
+        key.append(
+            Line2D([], [], color="0.5", ls=":", label="dotted: floors without integration (named)")
+        )
+    handles, _ = ax.get_legend_handles_labels()
     ax.set(xlabel=xlabel, ylabel="run time per impact [s]", title=title)
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(handles=handles + key, fontsize=7, ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)

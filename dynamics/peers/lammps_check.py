@@ -12,13 +12,29 @@ it breaks, and it sees both only at step ends, so its e_n depends (to first orde
 in a step the contact begins, which in a DEM run is a matter of chance. Each dt is run with the
 contact beginning at ``PHASES`` evenly spread points of a step; the table gives the range of e_n
 and the largest error. That error falls in proportion to dt (first order); the order printed is
-log2 of the ratio of successive largest errors, close to 1 up to the phase sampling.
+log2 of the ratio of successive largest errors.
+
+Why a measured order can differ from 1 (:meth:`LammpsCheck.diagnosis` says which applies): the
+error of one run is the sum of two step-end errors, the contact's (set by the onset phase) and the
+break's, whose place in its step is the onset phase plus the fractional part of t_c/dt. Where
+t_c/dt is not a whole number that fraction changes as dt halves (11.8, 23.6, 47.2 steps: 0.8, 0.6,
+0.2), so the worst of the sampled onsets is a different combination of the two errors at each dt,
+and the largest error may even change sign from one dt to the next: their ratio is then not the
+ratio of one error. With t_c/dt whole at every dt (the default dt = t_c/100) the orders read
+1.00–1.05, down to 12 steps a contact (measured, viscoelastic damping).
+
+:func:`write` puts the check's table (CSV and JSON, with units) and its convergence figure into a
+folder.
 """
 
 from __future__ import annotations
 
+import csv
+import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -34,6 +50,19 @@ from .lammps_coeff import JKRCoefficients, parse
 PHASES = 16
 #: The time steps run: the user's and these fractions of it.
 REFINEMENTS = (1, 2, 4)
+#: The order of the error expected (the force jumps are seen at step ends), and how far a measured
+#: order may lie from it before the check says why.
+EXPECTED_ORDER = 1.0
+ORDER_TOLERANCE = 0.1
+#: The columns of the table :func:`write` writes, a LAMMPS run a row, and their units.
+COLUMNS = {
+    "dt": "s",
+    "steps_per_contact": "1",
+    "onset_phase": "1",
+    "e_n": "1",
+    "de_n": "1",
+    "loss_over_KE": "1",
+}
 
 
 @dataclass(frozen=True)
@@ -44,6 +73,11 @@ class StepRow:
 
     def errors(self, exact: float) -> np.ndarray:
         return self.e_n - exact
+
+    def worst(self, exact: float) -> float:
+        """The largest error by size, with its sign."""
+        errors = self.errors(exact)
+        return float(errors[np.argmax(np.abs(errors))])
 
 
 @dataclass(frozen=True)
@@ -83,13 +117,63 @@ class LammpsCheck:
             f" {'max |de_n|':>11} {'loss/KE min':>12} {'loss/KE max':>12} {'exact loss/KE':>13}",
         ]
         lines += [self._row(r) for r in self.rows]
+        return "\n".join([*lines, "", self.text_orders()])
+
+    def text_orders(self) -> str:
+        """The orders measured, the order expected and why, and why they differ (where they do)."""
         orders = ", ".join(f"{o:.2f}" for o in self.orders())
-        lines += [
-            "",
+        why = self.diagnosis()
+        return (
             f"Order of the error (log2 of successive max |de_n|): {orders} (first order "
-            "expected: the force jumps at contact and at the break are seen at step ends)",
+            "expected: the force jumps at contact and at the break are seen at step ends)"
+            + (f"\n{why}" if why else "")
+        )
+
+    def diagnosis(self) -> str | None:
+        """Why a measured order differs from EXPECTED_ORDER by more than ORDER_TOLERANCE (see the
+        module docstring): the break's place in its step, set by the fraction of t_c/dt, changes
+        with dt; and the largest error changing sign between successive dt. None where every order
+        is near 1."""
+        orders = self.orders()
+        if all(abs(o - EXPECTED_ORDER) <= ORDER_TOLERANCE for o in orders):
+            return None
+        x = float(self.exact.e_n)
+        steps = [r.steps_per_contact for r in self.rows]
+        fractions = [s - math.floor(s) for s in steps]
+        whole = all(min(f, 1.0 - f) < 0.01 for f in fractions)
+        parts = [
+            f"Why the orders are not {EXPECTED_ORDER:g}: t_c/dt = "
+            + ", ".join(f"{s:.1f}" for s in steps)
+            + " steps"
         ]
-        return "\n".join(lines)
+        if not whole:
+            parts.append(
+                "; the break falls at another point of its step at each dt (the fractions "
+                + ", ".join(f"{f:.2f}" for f in fractions)
+                + " of a step), so the worst of the onsets is another combination of the "
+                "contact's and the break's errors at each dt"
+            )
+        worst = [r.worst(x) for r in self.rows]
+        flips = [
+            f"{a:+.2e} at dt = {r.dt:.3g} s, {b:+.2e} at {q.dt:.3g} s"
+            for (r, a), (q, b) in zip(zip(self.rows, worst), zip(self.rows[1:], worst[1:]))
+            if a * b < 0
+        ]
+        if flips:
+            parts.append(
+                "; the largest error changes sign ("
+                + "; ".join(flips)
+                + "): the ratio is then of two different errors, not of one as dt halves"
+            )
+        if whole:
+            parts.append("; t_c/dt is whole: with so few steps a contact the dt² terms still count")
+        else:
+            suggested = self.rows[0].dt * steps[0] / max(1, round(steps[0]))
+            parts.append(
+                f". With t_c/dt whole at every dt, e.g. --dt {suggested:.6g} "
+                f"({max(1, round(steps[0]))} steps a contact), the orders come out near 1"
+            )
+        return "".join(parts)
 
     def _row(self, r: StepRow) -> str:
         x = self.exact
@@ -117,7 +201,116 @@ class LammpsCheck:
             "exact": exact,
             "lammps": runs,
             "orders": self.orders(),
+            "expected_order": EXPECTED_ORDER,
+            "diagnosis": self.diagnosis(),
+            "units": {
+                "v_impact": "m/s",
+                "dt": "s",
+                "steps_per_contact": "1",
+                "e_n": "1",
+                "energy_loss": "J",
+                "W_branch": "J",
+                "W_damping": "J",
+                "energy_residual": "J",
+                "orders": "1",
+            },
         }
+
+    def table(self) -> list[dict[str, float]]:
+        """Every LAMMPS run, a row each: COLUMNS."""
+        x = float(self.exact.e_n)
+        return [
+            {
+                "dt": r.dt,
+                "steps_per_contact": r.steps_per_contact,
+                "onset_phase": (j + 0.5) / PHASES,
+                "e_n": float(e),
+                "de_n": float(e) - x,
+                "loss_over_KE": 1.0 - float(e) ** 2,
+            }
+            for r in self.rows
+            for j, e in enumerate(r.e_n)
+        ]
+
+
+#: The files :func:`write` writes, the figure's without its suffix.
+FILES = ("lammps_check.csv", "lammps_check.json", "convergence")
+
+
+def write(
+    check: LammpsCheck, folder: Path, formats: Sequence[str] = ("png",), dpi: int = 120
+) -> list[str]:
+    """The check's files in ``folder``: ``lammps_check.csv`` (a LAMMPS run a line, each header
+    naming its unit), ``lammps_check.json`` (:meth:`LammpsCheck.as_dict`, units included) and the
+    convergence figure in ``formats`` at ``dpi``. Returns the names. (The caller writes into a
+    staging folder and swaps it in: dynamics.cli.)"""
+    table, csv_name, json_name = check.table(), FILES[0], FILES[1]
+    with open(folder / csv_name, "w", newline="", encoding="utf-8") as f:
+        writer = csv.writer(f)
+        writer.writerow([f"{name} [{unit}]" for name, unit in COLUMNS.items()])
+        writer.writerows([[repr(row[name]) for name in COLUMNS] for row in table])
+    (folder / json_name).write_text(json.dumps(_finite(check.as_dict()), indent=1) + "\n")
+    figures = [f"{FILES[2]}.{fmt}" for fmt in formats]
+    _convergence_figure(check, [folder / name for name in figures], dpi)
+    return [csv_name, json_name, *figures]
+
+
+def _finite(value):
+    """``value`` with NaN and infinity as None: JSON has neither."""
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def _convergence_figure(check: LammpsCheck, paths: Sequence[Path], dpi: int) -> None:
+    """max |de_n| against dt, log–log, every onset's |de_n| beside it, and a first-order
+    reference slope through the finest step's point; the orders and any diagnosis in the title
+    and legend."""
+    from matplotlib.figure import Figure  # (only when drawing: ~0.3 s to import)
+
+    x = float(check.exact.e_n)
+    dt = np.array([r.dt for r in check.rows])
+    worst = np.array([float(np.max(np.abs(r.errors(x)))) for r in check.rows])
+    fig = Figure(figsize=(6.4, 4.8))
+    ax = fig.subplots()
+    for k, r in enumerate(check.rows):
+        errors = np.abs(r.errors(x))
+        errors = errors[errors > 0]  # (an exact zero has no place on a log axis)
+        ax.plot(
+            np.full(errors.size, r.dt),
+            errors,
+            "_",
+            ms=8,
+            color="0.6",
+            label=f"|de_n| of each of the {PHASES} contact onsets" if k == 0 else None,
+        )
+    orders = ", ".join(f"{o:.2f}" for o in check.orders())
+    ax.loglog(dt, worst, "o-", color="C3", label=f"max |de_n| (orders {orders})")
+    ax.loglog(
+        dt,
+        worst[-1] * (dt / dt[-1]) ** EXPECTED_ORDER,
+        "k--",
+        lw=1,
+        label="first order (slope 1), expected: force jumps seen at step ends",
+    )
+    ax.set_xticks(dt, [f"{d:.3g}" for d in dt])  # the steps run, not a decade's ticks
+    ax.minorticks_off()
+    ax.set(
+        xlabel="LAMMPS time step dt [s]",
+        ylabel="|e_n(LAMMPS) − e_n(exact)|",
+        title="LAMMPS jkr against the exact impact: convergence",
+    )
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    for path in paths:
+        metadata = {"svg": {"Date": None}, "pdf": {"CreationDate": None}}.get(path.suffix[1:])
+        fig.savefig(path, dpi=dpi, format=path.suffix[1:], metadata=metadata)
 
 
 def run_check(

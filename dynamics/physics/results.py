@@ -223,8 +223,8 @@ class ImpactResult:
         if np.ndim(self.v_impact) == 0:
             outcome = "stuck" if self.stuck else f"v_rebound={self.v_rebound:.6g} m/s"
             return (
-                f"ImpactResult(v_impact={self.v_impact:.6g} m/s, e_n={self.e_n:.10g} (closed form "
-                f"{self.e_n_closed:.10g}, Δ {self.de_n:.2g}), {outcome}, "
+                f"ImpactResult(v_impact={self.v_impact:.6g} m/s, e_n={self.e_n:.10g} "
+                f"({self._reference()}), {outcome}, "
                 f"contact_time={self.contact_time:.4g} s, alpha_max={self.alpha_max:.4g} m, "
                 f"{self.steps} steps, separation={self.separation!r})"
             )
@@ -232,9 +232,26 @@ class ImpactResult:
         return (
             f"ImpactResult({len(self)} impacts, separation={self.separation!r}, "
             f"v_impact {_span(np.asarray(self.v_impact), 'm/s')}, "
-            f"e_n {_span(np.asarray(self.e_n), '')}, {stuck} stuck, "
-            f"max |Δe_n| {np.max(np.abs(self.de_n)):.2g})"
+            f"e_n {_span(np.asarray(self.e_n), '')}, {stuck} stuck, {self._reference()})"
         )
+
+    def _reference(self) -> str:
+        """What e_n is checked against. Undamped: the closed form, and e_n's deviation from it.
+        Damped: the elastic closed form holds no longer (de_n is the effect of damping, not an
+        error), so the energy budget is the reference: the work of damping and the budget's
+        residual (KE_in − KE_out − W_branch − W_damping) relative to the impact energy."""
+        residual = np.abs(np.asarray(self.energy_residual) / np.asarray(self.kinetic_energy))
+        if np.ndim(self.v_impact) == 0:
+            if self.damping == "none":
+                return f"closed form {self.e_n_closed:.10g}, Δ {self.de_n:.2g}"
+            return (
+                f"{self.damping} damping: W_damping {self.W_damping:.4g} J, energy budget "
+                f"residual {float(residual):.2g} of KE; elastic closed form, no damping: "
+                f"{self.e_n_closed:.10g}"
+            )
+        if self.damping == "none":
+            return f"max |Δe_n| {np.max(np.abs(self.de_n)):.2g}"
+        return f"{self.damping} damping: max |energy budget residual|/KE {np.max(residual):.2g}"
 
     def to_dataframe(self) -> pd.DataFrame:
         """The impacts as a pandas DataFrame, one row an impact and one column a field (units in

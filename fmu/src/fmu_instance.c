@@ -68,6 +68,8 @@ void instance_reset(Instance *c) {
 
 void instance_log(Instance *c, int status, int category, const char *fmt, ...) {
     if (!c || !c->log) return;
+    /* an error is logged whatever the settings (as the Reference FMUs keep logErrors on): its
+     * reason is all an importer's user gets besides a status; the rest only when asked for */
     if (status < STATUS_ERROR && !(c->logging_on && (c->categories & (category | LOG_ALL)))) return;
     char text[TEXT];
     va_list args;
