@@ -39,6 +39,13 @@ _EXPORTS = {
         "physics.jkr",
     ),
     "sticking_velocity": "simulation.sticking",
+    **dict.fromkeys(
+        ("ObliqueResult", "simulate_oblique_impact", "simulate_oblique_impacts"),
+        "simulation.oblique",
+    ),
+    **dict.fromkeys(
+        ("Approach", "Friction", "tangential", "rolling", "twisting"), "physics.oblique_impact"
+    ),
     **dict.fromkeys(("Scene", "SceneError", "load_scene", "parse_scene"), "app.scene"),
     "Damping": "physics.damping",
     "InputError": "physics.validation",

@@ -78,6 +78,18 @@ def outcome(x, settings: Settings, packed: bool = False):
     if damping.dissipative:
         beta = damping.beta(eta_n, m, sc.A, sc.T)
     sol = contact(k, v0, NORMAL.point(settings.separation, k), settings, beta, packed=packed)
+    values = normal_values(sol, sc, v, m, gap, damping.dissipative)
+    row = jnp.stack([jnp.asarray(values[name], dtype=jnp.float64) for name in COLUMNS])
+    return (row, jnp.stack(sol.samples)) if settings.samples else (row,)
+
+
+def normal_values(sol, sc: Scales, v, m, gap, damped: bool) -> dict:
+    """The result fields of the head-on contact ``sol`` (an integrator.ContactSolution) of an
+    impact at speed v of effective mass m, scales sc, initial gap ``gap``, and its status and
+    scales: the columns of COLUMNS, by name (the oblique program reports these too)."""
+    import jax.numpy as jnp
+
+    k, v0 = sc.kappa, v / sc.V
     separated = sol.separated
     v_rebound = jnp.where(separated, -sol.v_end * sc.V, 0.0)
     kinetic = 0.5 * m * v * v
@@ -93,7 +105,7 @@ def outcome(x, settings: Settings, packed: bool = False):
         0.5 * sol.v_max**2 + NORMAL.potential(sol.s_max, k) - start,
         0.5 * sol.v_end**2 + NORMAL.potential(sol.s_end, k) - start,
     )
-    if damping.dissipative:
+    if damped:
         drifts = (drifts[0] + sol.w_max, drifts[1] + sol.w_end)
     drift = sc.energy * jnp.where(jnp.abs(drifts[0]) > jnp.abs(drifts[1]), *drifts)
     # The energy budget KE_in − KE_out = W_branch + W_damping, each term from the integrated end
@@ -125,8 +137,7 @@ def outcome(x, settings: Settings, packed: bool = False):
         energy_residual=energy_loss - w_branch - w_damping,
         **{name: getattr(sc, name) for name in SCALES},
     )
-    row = jnp.stack([jnp.asarray(values[name], dtype=jnp.float64) for name in COLUMNS])
-    return (row, jnp.stack(sol.samples)) if settings.samples else (row,)
+    return values
 
 
 def _representable(v, kinetic, sc: Scales):

@@ -11,8 +11,10 @@ from typing import Literal, TypeVar, overload
 
 from .. import validation as check
 from . import damping as _damping
+from . import friction as _friction
 from . import inactive as _inactive
 from . import normal as _normal
+from .friction import FrictionModel
 from .submodel import KINDS, DampingModel, Inactive, Kind, NormalModel, Refused, SubModel
 
 #: The normal model this project integrates (its kernel; Hertz is its gamma = 0 case), and so the
@@ -34,9 +36,14 @@ def _by_kind(entries: Iterable[_Entry]) -> Mapping[Kind, Mapping[str, _Entry]]:
     return MappingProxyType({kind: MappingProxyType(named) for kind, named in table.items()})
 
 
-_TAKEN: tuple[SubModel, ...] = (*_normal.ENTRIES, *_damping.ENTRIES, *_inactive.ENTRIES)
-#: The sub-models this project takes, by kind and name (the tangential, rolling and twisting slots
-#: hold LAMMPS's models that are inactive in a head-on impact).
+_TAKEN: tuple[SubModel, ...] = (
+    *_normal.ENTRIES,
+    *_damping.ENTRIES,
+    *_friction.ENTRIES,
+    *_inactive.ENTRIES,
+)
+#: The sub-models this project takes, by kind and name (of the tangential kind also LAMMPS's models
+#: that it holds but does not integrate: .inactive).
 REGISTRY = _by_kind(_TAKEN)
 #: LAMMPS's sub-models that this project refuses, by kind and name.
 REFUSED = _by_kind(_damping.REFUSED)
@@ -87,7 +94,7 @@ def lookup(
     name: object,
     field: str | None = ...,
     normal: NormalModel | None = ...,
-) -> Inactive: ...
+) -> FrictionModel | Inactive: ...
 @overload
 def lookup(
     kind: str, name: object, field: str | None = ..., normal: NormalModel | None = ...
@@ -122,9 +129,9 @@ class Contact:
 
     normal: NormalModel
     damping: DampingModel
-    tangential: Inactive | None = None
-    rolling: Inactive | None = None
-    twisting: Inactive | None = None
+    tangential: FrictionModel | Inactive | None = None
+    rolling: FrictionModel | None = None
+    twisting: FrictionModel | None = None
 
 
 def compose(

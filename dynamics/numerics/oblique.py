@@ -1,0 +1,553 @@
+r"""The contact phase of an oblique impact: the head-on contact of :mod:`.integrator` with three
+frictional channels (tangential, rolling, twisting) beside it, every stick–slip transition an event
+found by root finding (docs/oblique.md).
+
+State, in the head-on variables (s, v, t̃, W̃_n) of :mod:`.integrator` (τ the independent variable,
+dt̃/dτ = dα̃/ds), and per channel c its impulse J̃_c, history ξ̃_c and work W̃_c:
+
+    y = (s, v, t̃, W̃_n, J̃_t, ξ̃_t, W̃_t, J̃_r, ξ̃_r, W̃_r, J̃_w, ξ̃_w, W̃_w).
+
+The channels' relative velocities are linear in the impulses, w̃ = w̃⁰ + M̃·J̃ (the mobility
+matrix). Velocities are scaled by V_t (the largest initial channel speed), impulses by m*·V_t,
+histories by V_t·T, works by m*·V² (the normal energy scale), and each channel's force by m*·V_t/T,
+so that in stick dJ̃/dt̃ = −(k̂·ξ̃ + η̂·w̃) and dξ̃/dt̃ = w̃, in slip dJ̃/dt̃ = σ·L̂ and ξ̃ follows the
+limit (it is set from it at every event: it is not integrated in slip), and dW̃/dt̃ = −ε·f̂·w̃ with
+ε = (V_t/V)². k̂, η̂ and L̂ are the kernels of :mod:`dynamics.physics.contact.friction` in these
+units (:class:`Coefficients`).
+
+The normal motion does not feel the channels (docs/oblique.md), so every event of the head-on
+contact is here as there; the channels add theirs. Each event is a residual that crosses zero
+upwards: loading ends at −v = 0; unloading at s_sep − s = 0 (separation) or v = 0 (a turning point
+in tension); a damped pair settles (integrator.SETTLED); a sticking channel slips where
+|k̂·ξ̃ + η̂·w̃| − L̂ = 0, a slipping one sticks where its slip rate, the history rate that stick would
+have less the rate of the history on the limit, turns (σ·(ξ̇_stick − ξ̇_limit) = 0; the second rate
+by forward differentiation along the vector field). A solve stops at the end of the step where the
+largest residual crossed zero; every residual that is positive there is located by
+integrator._locate (Newton on one solver step from the step end, bracketed), and the earliest
+crossing ends the segment. The contact is a loop of segments, each one solve, until it separates or
+is bound; a freshly switched channel starts on its own surface, a residual of zero that then falls,
+and a crossing at a segment's very start is not taken.
+
+The error norm is the head-on norm of (s, v, t̃) or the largest error of the other components if
+larger: an impact at angle 0 without spin has zero tangential components and errors, and its steps
+are those of the head-on program.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+from typing import NamedTuple
+
+import diffrax
+import jax
+import jax.numpy as jnp
+import optimistix
+
+from ..physics import contact as models
+from ..physics.scaling import impact_scales
+from . import integrator
+from .integrator import MAX_STEP, NORMAL, SETTLED, _locate, _System
+from .settings import Settings
+
+#: The channels, in the order of the state and of every per-channel array.
+CHANNELS = ("tangential", "rolling", "twisting")
+#: Components of the state: the normal four, then (J̃, ξ̃, W̃) per channel.
+SIZE = 4 + 3 * len(CHANNELS)
+#: Segments of one contact at most: two normal phases and every stick–slip transition. A contact
+#: that needs more ends with the status out_of_steps.
+MAX_SEGMENTS = 64
+#: A located crossing within this fraction of the step bound of a segment's start is the surface
+#: the segment started on (a freshly switched channel), not an event.
+_AT_START = 1e-12
+
+
+class Channel(NamedTuple):
+    """A channel's static description: whether it acts, and the powers of ã = a/A in its
+    stiffness k̂ = k₀·ã^p, damping η̂ = d₀·c̃·ã^r + g₀ (c̃ the normal damping rate) and limit
+    L̂ = m₀·ã^q·F̃ncrit; ``rescale``: Mindlin's rescaling of the history with a on unloading."""
+
+    active: bool = False
+    stiffness_power: int = 0
+    damping_power: int = 0
+    limit_power: int = 0
+    rescale: bool = False
+
+
+class Coefficients(NamedTuple):
+    """Per-impact arrays of the channels (each of shape (3,), the mobility (3, 3)): k₀, d₀, g₀, m₀
+    of :class:`Channel`, the initial velocities w̃⁰, the mobility M̃ and ε = (V_t/V)²."""
+
+    k0: jax.Array
+    d0: jax.Array
+    g0: jax.Array
+    m0: jax.Array
+    w0: jax.Array
+    mobility: jax.Array
+    eps: jax.Array
+
+
+class ObliqueSolution(NamedTuple):
+    """Dimensionless outcome: the head-on part as :class:`integrator.ContactSolution` and the
+    channels' end state, modes and transitions."""
+
+    normal: integrator.ContactSolution
+    y_end: jax.Array  # the state at the end event (SIZE,)
+    modes: jax.Array  # each channel's mode at the end: 0 stick, ±1 slip with f = ±L
+    spring: jax.Array  # ½·k̂·ξ̃² per channel at the end, in units of m*·V² (with ε)
+    transitions: jax.Array  # (MAX_SEGMENTS, 3): t̃, channel, new mode; channel −1 where unused
+    stick_time: jax.Array  # t̃ spent in stick per channel, during contact
+    segments: jax.Array
+    first_modes: jax.Array  # each channel's mode when contact formed
+
+
+def _parts(y, args, channels: tuple[Channel, ...], damping: models.DampingModel):
+    """What every channel's force needs at state y: (slope, F̃, c̃, w̃, [(k̂, η̂, L̂) per channel])."""
+    kappa, beta, coef, modes = args
+    s, v = y[0], y[1]
+    slope = NORMAL.approach_slope(s, kappa)
+    force = NORMAL.force(s, kappa)
+    rate = damping.rate(s, beta) if damping.dissipative else jnp.zeros_like(s)
+    w = coef.w0 + coef.mobility @ y[4::3]
+    a = s * s  # ã = a/A
+    fncrit = force + 6.0 * kappa * kappa  # F̃n + 2F̃c, F̃c = 3κ² (branch: pull-off)
+    kernels = []
+    for c, ch in enumerate(channels):
+        k = coef.k0[c] * a**ch.stiffness_power
+        eta = coef.d0[c] * rate * a**ch.damping_power + coef.g0[c]
+        limit = coef.m0[c] * a**ch.limit_power * fncrit
+        kernels.append((k, eta, limit))
+    return slope, force, rate, w, kernels, v, s, modes
+
+
+def _stick_history_rate(c, ch: Channel, y, parts):
+    """dξ̃/dτ of channel c if it sticks: w̃·dt̃/dτ, plus Mindlin's rescaling while a decreases
+    (ξ ∝ a, d ln a/dτ = 2v/s)."""
+    slope, _, _, w, _, v, s, _ = parts
+    rate = w[c] * slope
+    if ch.rescale:
+        shrinking = (v < 0.0) & (s > 0.0)
+        rate = rate + jnp.where(shrinking, 2.0 * v * y[5 + 3 * c] / jnp.where(s > 0.0, s, 1.0), 0.0)
+    return rate
+
+
+def _field(tau, y, args, channels: tuple[Channel, ...], damping: models.DampingModel):
+    parts = _parts(y, args, channels, damping)
+    slope, force, rate, w, kernels, v, s, modes = parts
+    drag = rate * v
+    out = [v, (-force - drag) * slope, slope, drag * v * slope]
+    eps = args[2].eps
+    for c, ch in enumerate(channels):
+        if not ch.active:
+            out += [jnp.zeros_like(s)] * 3
+            continue
+        k, eta, limit = kernels[c]
+        stick = modes[c] == 0.0
+        phi = jnp.where(stick, -(k * y[5 + 3 * c] + eta * w[c]), modes[c] * limit)
+        dxi = jnp.where(stick, _stick_history_rate(c, ch, y, parts), 0.0)
+        out += [phi * slope, dxi, -eps * phi * w[c] * slope]
+    return jnp.stack(out)
+
+
+def _norm(error):
+    """The head-on error norm of (s, v, t̃), or the largest error of the rest if larger."""
+    return jnp.maximum(optimistix.rms_norm(error[:3]), jnp.max(jnp.abs(error[3:])))
+
+
+def _limit_history(c, y, parts):
+    """ξ̃ of channel c on its limit for its slip mode σ: k̂·ξ̃ + η̂·w̃ = −σ·L̂ (zero where k̂ = 0,
+    a Hertz contact's first instant)."""
+    _, _, _, w, kernels, _, _, modes = parts
+    k, eta, limit = kernels[c]
+    safe = jnp.where(k > 0.0, k, 1.0)
+    return jnp.where(k > 0.0, -(modes[c] * limit + eta * w[c]) / safe, 0.0)
+
+
+class _Model(NamedTuple):
+    """The static description of a program: the channels, the damping model, the settings."""
+
+    channels: tuple[Channel, ...]
+    damping: models.DampingModel
+    settings: Settings
+
+    def system(self, args) -> _System:
+        return _System(partial(_field, channels=self.channels, damping=self.damping), args, _norm)
+
+    def parts(self, y, args):
+        return _parts(y, args, self.channels, self.damping)
+
+
+def _residuals(model: _Model, args, s_sep, unloading, settle_level):
+    """The event residuals of a segment, as functions of the state (a list; their order is the
+    order of :func:`_candidates`): each crosses zero upwards at its event."""
+    kappa = args[0]
+    u_rest = NORMAL.potential(NORMAL.point("zero_load", kappa), kappa)
+    found = [
+        lambda y: jnp.where(unloading, s_sep - y[0], -y[1]),  # separation / max compression
+        lambda y: jnp.where(unloading, y[1], -1.0),  # turning point in tension
+    ]
+    if model.damping.dissipative:
+        found.append(
+            lambda y: settle_level - (0.5 * y[1] * y[1] + NORMAL.potential(y[0], kappa) - u_rest)
+        )
+    field = model.system(args).field
+    for c, ch in enumerate(model.channels):
+        if not ch.active:
+            continue
+
+        def channel_residual(y, c=c, ch=ch):
+            parts = model.parts(y, args)
+            k, eta, limit = parts[4][c]
+            mode = parts[7][c]
+            stick_g = jnp.abs(k * y[5 + 3 * c] + eta * parts[3][c]) - limit
+            on_limit = jax.jvp(
+                lambda z: _limit_history(c, z, model.parts(z, args)), (y,), (field(0.0, y, args),)
+            )[1]
+            slip_g = mode * (_stick_history_rate(c, ch, y, parts) - on_limit)
+            return jnp.where(mode == 0.0, stick_g, slip_g)
+
+        found.append(channel_residual)
+    return found
+
+
+def _rate(residual, field, args):
+    """d residual/dτ along the vector field."""
+    return lambda y: jax.jvp(residual, (y,), (field(0.0, y, args),))[1]
+
+
+def _initial_modes(model: _Model, y0, args):
+    """Each channel's mode when contact forms: stick where the force that sticking needs is within
+    the limit. With adhesion the limit is finite at once (Fncrit = (10/9)·Fc); a Hertz contact
+    starts with a zero limit and stiffness, and its mode follows from the leading powers of t of
+    the stick force and the limit (docs/oblique.md, The first instant)."""
+    kappa, beta, coef, _ = args
+    parts = model.parts(y0, args)
+    v0 = y0[1]
+    modes = []
+    for c, ch in enumerate(model.channels):
+        if not ch.active:
+            modes.append(jnp.zeros_like(v0))
+            continue
+        k, eta, limit = parts[4][c]
+        w0 = coef.w0[c]
+        trial = eta * w0  # ξ̃ = 0
+        adhesive = jnp.where(jnp.abs(trial) > limit, -jnp.sign(trial), 0.0)
+        modes.append(jnp.where(kappa > 0.0, adhesive, _hertz_mode(model, ch, c, coef, beta, v0)))
+    return jnp.stack(modes)
+
+
+def _hertz_mode(model: _Model, ch: Channel, c: int, coef, beta, v0):
+    """The first mode of channel c of a Hertz contact (κ = 0): ã = (v₀t̃)^½ and F̃n = (4/3)(v₀t̃)^(3/2)
+    at first, and in stick ξ̃ = w̃⁰·t̃, so the stick force is a sum of powers of t̃ (spring
+    k₀·w̃⁰·v₀^(p/2)·t̃^(1+p/2), normal-damping share d₀·β·w̃⁰·v₀^((r+d)/2)·t̃^((r+d)/2), own
+    damping g₀·w̃⁰), against the limit m₀·(4/3)·v₀^((q+3)/2)·t̃^((q+3)/2): the lowest power decides,
+    and at equal powers the coefficients."""
+    w0 = jnp.abs(coef.w0[c])
+    d = model.damping.power if model.damping.dissipative else 0
+    terms = [(1.0 + ch.stiffness_power / 2.0, coef.k0[c] * w0 * v0 ** (ch.stiffness_power / 2.0))]
+    if model.damping.dissipative:
+        share = (ch.damping_power + d) / 2.0
+        terms.append((share, coef.d0[c] * beta * w0 * v0**share))
+    terms.append((0.0, coef.g0[c] * w0))
+    power_limit = (ch.limit_power + 3.0) / 2.0
+    limit = coef.m0[c] * (4.0 / 3.0) * v0**power_limit
+    # the stick force's leading coefficient at the limit's power, and whether a lower power acts
+    lower = jnp.zeros((), bool)
+    same = jnp.zeros_like(v0)
+    for power, coefficient in terms:
+        if power < power_limit:
+            lower = lower | (coefficient > 0.0)
+        elif power == power_limit:
+            same = same + coefficient
+    slips = lower | (same > limit)
+    return jnp.where(slips & (w0 > 0.0), -jnp.sign(coef.w0[c]), 0.0)
+
+
+class _Loop(NamedTuple):
+    y: jax.Array
+    modes: jax.Array
+    unloading: jax.Array
+    done: jax.Array
+    separated: jax.Array
+    settled: jax.Array
+    turned: jax.Array
+    y_max: jax.Array
+    steps: jax.Array
+    segments: jax.Array
+    out_of_steps: jax.Array
+    failed: jax.Array
+    located: jax.Array
+    transitions: jax.Array
+    stick_time: jax.Array
+    back_bound: jax.Array  # from the last event back to its step's bound (the hidden-turn repair)
+
+
+def contact(kappa, v0, s_sep, coef: Coefficients, model: _Model, beta=0.0) -> ObliqueSolution:
+    """Integrate one oblique contact phase (see the module docstring): adhesion kappa, normal speed
+    v0 > 0 at alpha = 0, the separation point s_sep, the channels' coefficients ``coef``."""
+    settings = model.settings
+    damped = model.damping.dissipative
+    dtype = jnp.result_type(v0, float)
+    s0 = NORMAL.point("contact", kappa)
+    y0 = jnp.zeros(SIZE, dtype).at[0].set(s0).at[1].set(v0)
+    settle_level = 0.0
+    if damped:
+        u_rest = NORMAL.potential(NORMAL.point("zero_load", kappa), kappa)
+        settle_level = SETTLED * (NORMAL.potential(s_sep, kappa) - u_rest)
+    modes0 = _initial_modes(model, y0, (kappa, beta, coef, jnp.zeros(3)))
+    n_channels = len(CHANNELS)
+
+    def segment(c: _Loop) -> _Loop:
+        args = (kappa, beta, coef, c.modes)
+        system = model.system(args)
+        residuals = _residuals(model, args, s_sep, c.unloading, settle_level)
+        largest = lambda t, y, args, **_: jnp.max(jnp.stack([g(y) for g in residuals]))
+        sol = diffrax.diffeqsolve(
+            diffrax.ODETerm(system.field),
+            integrator.SOLVERS[settings.solver](),
+            t0=0.0,
+            t1=jnp.inf,
+            dt0=None,
+            y0=c.y,
+            args=args,
+            stepsize_controller=diffrax.PIDController(
+                rtol=settings.rtol, atol=settings.atol, dtmax=MAX_STEP, norm=_norm
+            ),
+            event=diffrax.Event(largest, direction=True),
+            max_steps=settings.max_steps,
+            saveat=diffrax.SaveAt(t1=True),
+            throw=False,
+        )
+        base = sol.ys[-1]
+        tau_end = sol.ts[-1]
+        lower = integrator._last_step_bound(sol)
+        found = []
+        for g in residuals:
+            triggered = g(base) > 0.0
+            h, y_ev, ok = _locate(
+                base,
+                system,
+                g,
+                _rate(g, system.field, args),
+                settings,
+                jnp.where(triggered, lower, 0.0),
+            )
+            real = triggered & ok & (tau_end + h > _AT_START * MAX_STEP)
+            found.append((jnp.where(real, h, jnp.inf), y_ev, triggered & ~ok))
+        hs = jnp.stack([f[0] for f in found])
+        first = jnp.argmin(hs)
+        y_event = jnp.stack([f[1] for f in found])[first]
+        any_event = jnp.isfinite(hs[first])
+        missed = jnp.any(jnp.stack([f[2] for f in found])) & ~any_event
+        ended_on_event = sol.result == diffrax.RESULTS.event_occurred
+        ran_out = sol.result == diffrax.RESULTS.max_steps_reached
+
+        # what the event does
+        normal_event = first == 0
+        turning = first == 1
+        settling = (first == 2) if damped else jnp.zeros((), bool)
+        offset = 3 if damped else 2
+        parts = model.parts(y_event, args)
+        # every slipping channel's history onto its limit (it is not integrated in slip)
+        y_next = y_event
+        for ch_i in range(n_channels):
+            if model.channels[ch_i].active:
+                on_limit = _limit_history(ch_i, y_event, parts)
+                y_next = y_next.at[5 + 3 * ch_i].set(
+                    jnp.where(c.modes[ch_i] != 0.0, on_limit, y_event[5 + 3 * ch_i])
+                )
+        new_modes = c.modes
+        active_index = 0
+        transition = jnp.array([jnp.nan, -1.0, 0.0], dtype)
+        for ch_i in range(n_channels):
+            if not model.channels[ch_i].active:
+                continue
+            hit = first == offset + active_index
+            active_index += 1
+            k, eta, _ = parts[4][ch_i]
+            trial = k * y_event[5 + 3 * ch_i] + eta * parts[3][ch_i]
+            mode = jnp.where(c.modes[ch_i] == 0.0, -jnp.sign(trial), 0.0)
+            new_modes = new_modes.at[ch_i].set(jnp.where(hit, mode, c.modes[ch_i]))
+            transition = jnp.where(
+                hit,
+                jnp.array([0.0, float(ch_i), 0.0], dtype).at[0].set(y_event[2]).at[2].set(mode),
+                transition,
+            )
+        loading_end = normal_event & ~c.unloading
+        separated = normal_event & c.unloading
+        ends = (separated | turning | settling) & any_event
+        # maximum compression: the next segment starts at rest (v = 0 exactly, see integrator)
+        y_next = jnp.where(loading_end, y_next.at[1].set(0.0), y_next)
+        # (as integrator.contact: v = 0 at maximum compression; a pair that settled while loading
+        # keeps its state there)
+        at_max = loading_end & any_event
+        settled_loading = settling & any_event & ~c.unloading
+        y_max = jnp.where(at_max, y_event.at[1].set(0.0), c.y_max)
+        y_max = jnp.where(settled_loading, y_event, y_max)
+        stick = jnp.where(c.modes == 0.0, y_event[2] - c.y[2], 0.0)
+        failed = c.failed | ~ended_on_event
+        located = c.located & ~missed
+        stop = ends | ~any_event | ran_out | (c.segments + 1 >= MAX_SEGMENTS)
+        return _Loop(
+            y=y_next,
+            modes=new_modes,
+            unloading=c.unloading | loading_end,
+            done=stop,
+            separated=separated & any_event,
+            settled=settling & any_event,
+            turned=turning & any_event,
+            y_max=y_max,
+            steps=c.steps + sol.stats["num_accepted_steps"],
+            segments=c.segments + 1,
+            out_of_steps=c.out_of_steps | ran_out | (~ends & (c.segments + 1 >= MAX_SEGMENTS)),
+            failed=failed,
+            located=located,
+            transitions=c.transitions.at[c.segments].set(transition),
+            stick_time=c.stick_time + stick,
+            back_bound=lower - jnp.where(any_event, hs[first], 0.0),
+        )
+
+    false = jnp.zeros((), bool)
+    start = _Loop(
+        y=y0,
+        modes=modes0,
+        unloading=false,
+        done=false,
+        separated=false,
+        settled=false,
+        turned=false,
+        y_max=y0,
+        steps=jnp.zeros((), jnp.int32),
+        segments=jnp.zeros((), jnp.int32),
+        out_of_steps=false,
+        failed=false,
+        located=jnp.ones((), bool),
+        transitions=jnp.tile(jnp.array([jnp.nan, -1.0, 0.0], dtype), (MAX_SEGMENTS, 1)),
+        stick_time=jnp.zeros(n_channels, dtype),
+        back_bound=jnp.zeros((), dtype),
+    )
+    end = jax.lax.while_loop(lambda c: ~c.done, segment, start)
+    y_end = end.y
+    # a turning point below s_sep: the pair passed s_sep inside the step and separated (as
+    # integrator.contact repairs it; only the pull_off rule can need it)
+    hidden = end.turned & (y_end[0] < s_sep)
+    args = (kappa, beta, coef, end.modes)
+    system = model.system(args)
+    located = end.located
+    if settings.separation == "pull_off":
+        curvature = jnp.maximum(system.field(0.0, y_end, args)[1], 1e-300)
+        back = -jnp.sqrt(2.0 * jnp.maximum(s_sep - y_end[0], 0.0) / curvature)
+        _, y_sep, located_back = _locate(
+            y_end,
+            system,
+            lambda y: y[0] - s_sep,
+            lambda y: y[1],
+            settings,
+            jnp.where(hidden, end.back_bound, 0.0),
+            guess=back,
+        )
+        located = located & located_back
+        y_end = jnp.where(hidden, y_sep, y_end)
+    separated = end.separated | hidden
+    parts = model.parts(y_end, args)
+    spring = jnp.stack(
+        [
+            0.5 * coef.eps * parts[4][c][0] * y_end[5 + 3 * c] ** 2
+            if model.channels[c].active
+            else jnp.zeros_like(v0)
+            for c in range(n_channels)
+        ]
+    )
+    status = integrator._status(end.out_of_steps, end.failed, located)
+    normal = integrator.ContactSolution(
+        s_max=end.y_max[0],
+        t_max=end.y_max[2],
+        s_end=y_end[0],
+        v_end=y_end[1],
+        t_end=y_end[2],
+        separated=separated,
+        status=status,
+        steps=end.steps,
+        samples=(jnp.zeros(0),) * 4,
+        w_max=end.y_max[3],
+        w_end=y_end[3],
+        v_max=end.y_max[1],
+        settled=end.settled,
+    )
+    return ObliqueSolution(
+        normal=normal,
+        y_end=y_end,
+        modes=end.modes,
+        spring=spring,
+        transitions=end.transitions,
+        stick_time=end.stick_time,
+        segments=end.segments,
+        first_modes=modes0,
+    )
+
+
+#: One oblique impact: the head-on program's inputs (dynamics.numerics.program.INPUTS, v_impact
+#: the normal speed), the channels' initial relative velocities w⁰ [m/s], the mobility matrix M
+#: [1/kg] row by row, and per channel the SI prefactors K, D, G, Mu of k = K·a^p,
+#: η = D·η_n(a)·a^r + G, L = Mu·a^q·Fncrit (dynamics.physics.oblique_impact.channels).
+N_INPUTS = 7 + 3 + 9 + 12
+
+
+def model(channels, damping: str, settings: Settings) -> _Model:
+    """The static description of an oblique program: ``channels`` as (active, p, r, q, rescale)
+    per channel, the damping model's name, the solver settings."""
+    return _Model(tuple(Channel(*c) for c in channels), models.lookup("damping", damping), settings)
+
+
+def outcome(x, model: _Model) -> dict:
+    """One oblique impact from its row of inputs (:data:`N_INPUTS`): the head-on result fields
+    (dynamics.numerics.program.normal_values) and the channels' outcome, in SI units."""
+    from . import program
+
+    R, E, m, gamma, v, gap, eta_n = (x[i] for i in range(7))
+    sc = impact_scales(R, E, m, gamma, v, xp=jnp)
+    k, v0 = sc.kappa, v / sc.V
+    beta = 0.0
+    if model.damping.dissipative:
+        beta = model.damping.beta(eta_n, m, sc.A, sc.T)
+    w0 = x[7:10]
+    mobility = x[10:19].reshape(3, 3)
+    K, D, G, Mu = (x[19:31].reshape(3, 4)[:, i] for i in range(4))
+    speed = jnp.max(jnp.abs(w0))
+    V_t = jnp.where(speed > 0.0, speed, sc.V)
+    rho = sc.V / V_t
+    powers = [
+        jnp.array([getattr(ch, name) for ch in model.channels], float)
+        for name in ("stiffness_power", "damping_power", "limit_power")
+    ]
+    coef = Coefficients(
+        k0=K * sc.A ** powers[0] * sc.T**2 / m,
+        d0=D * sc.A ** powers[1],
+        g0=G * sc.T / m,
+        m0=rho * Mu * sc.A ** powers[2],
+        w0=w0 / V_t,
+        mobility=m * mobility,
+        eps=1.0 / (rho * rho),
+    )
+    sol = contact(k, v0, NORMAL.point(model.settings.separation, k), coef, model, beta)
+    values = program.normal_values(sol.normal, sc, v, m, gap, model.damping.dissipative)
+    J = sol.y_end[4::3]
+    values.update(
+        impulses=J * (m * V_t),
+        w_end=V_t * (coef.w0 + coef.mobility @ J),
+        channel_work=sol.y_end[6::3] * sc.energy,
+        spring_energy=sol.spring * sc.energy,
+        modes=sol.modes,
+        stick_time=sol.stick_time * sc.T,
+        transition_time=sol.transitions[:, 0] * sc.T,
+        transition_channel=sol.transitions[:, 1],
+        transition_mode=sol.transitions[:, 2],
+        segments=sol.segments,
+        first_modes=sol.first_modes,
+    )
+    return values
+
+
+@partial(jax.jit, static_argnames=("model",))
+def outcomes(x, model: _Model) -> dict:
+    """:func:`outcome` over the rows of ``x``, shape (n, N_INPUTS)."""
+    return jax.vmap(partial(outcome, model=model))(x)

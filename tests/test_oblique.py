@@ -1,0 +1,120 @@
+"""Oblique impacts (docs/oblique.md): the rigid-body result of gross sliding, the head-on impact at
+angle 0, the closed energy budget with stick–slip transitions, and bad input refused before any
+work. The integrating tests compile programs (~30 s each) and are slow."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import dynamics
+from dynamics import Material, Pair, Sphere, Wall
+from dynamics.engine import executor
+from dynamics.physics.oblique_impact import Approach, rolling, tangential, twisting
+from dynamics.physics.validation import InputError
+from dynamics.simulation.oblique import simulate_oblique_impact, simulate_oblique_impacts
+
+SILICA = Material(E=7.2e10, nu=0.17, rho=2200.0)
+MU = 0.3
+
+
+@pytest.mark.slow
+def test_gross_sliding_is_the_rigid_body_result():
+    """A Hertz sphere on a wall that slides throughout: v_s,out = v_s,in − (7/2)·μ·(1 + e_n)·v_n
+    (the friction impulse is μ times the normal one), to the solver's tolerance."""
+    pair = Pair(Sphere(5e-6, SILICA), Wall(SILICA), gamma=0.0)
+    angles = np.array([70.0, 80.0, 89.0])  # tan θ > (7/2)·μ·2 = 2.1: no reversal of slip
+    results = simulate_oblique_impacts(pair, 1.0, angles, tangential=tangential("mindlin", mu_s=MU))
+    for r, theta in zip(results, angles):
+        v_n, v_t = math.cos(math.radians(theta)), math.sin(math.radians(theta))
+        exact = v_t - 3.5 * MU * (1.0 + r.e_n) * v_n
+        assert abs(r.v_slip_out - exact) <= 1e-12 * v_t
+        assert abs(r.e_n - 1.0) <= 1e-9
+        assert r.transitions == []  # slipping from the first instant to the last
+        assert abs(r.energy_residual) <= 1e-9 * r.KE_in
+        assert r.W_friction > 0.0
+
+
+@pytest.mark.slow
+def test_angle_zero_is_the_head_on_impact():
+    """At angle 0 without spin the tangential state stays zero and the steps are the head-on
+    program's: bit for bit on the public jax.jit path (where both are compiled alike), and to
+    rounding against the fast path (whose XLA options fuse the loops differently)."""
+    pair = Pair(Sphere(5e-6, SILICA), Sphere(5e-6, SILICA), gamma=0.03)
+    v = np.array([0.5, 1.2, 2.0, 10.0, 100.0]) * dynamics.jkr_constants(pair).v_stick
+    oblique = simulate_oblique_impacts(
+        pair, v, 0.0, tangential=tangential("mindlin", mu_s=MU), throw=False
+    )
+    fast = dynamics.simulate_impacts(pair, v, throw=False)
+    np.testing.assert_allclose([r.e_n for r in oblique], fast.e_n, rtol=1e-13, atol=0.0)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            executor.use_public_path("the oblique test compares the two compiled alike")
+            public = dynamics.simulate_impacts(pair, v, throw=False)
+    finally:
+        executor.use_fast_path()
+    assert [r.e_n for r in oblique] == list(public.e_n)
+    assert [r.steps for r in oblique] == list(public.steps)
+    assert all(r.transitions == [] and r.W_friction == 0.0 for r in oblique)
+
+
+@pytest.mark.slow
+def test_energy_budget_closes_with_stick_slip_rolling_and_twisting():
+    """Unequal adhesive spheres with spins: every channel sticks and slips, and the kinetic energy
+    after (from the integrated impulses) and the channels' integrated works close the budget to
+    1e-9 of max(KE_in, Ws), as issue 24 asks."""
+    pair = Pair(Sphere(5e-6, SILICA), Sphere(8e-6, SILICA), gamma=0.03)
+    c = dynamics.jkr_constants(pair)
+    results = simulate_oblique_impacts(
+        pair,
+        np.array([1.5, 5.0, 20.0]) * c.v_stick,
+        [10.0, 30.0, 60.0],
+        spin=(3e4, -2e4),
+        twist=(1e5, 0.0),
+        tangential=tangential("mindlin", mu_s=MU),
+        rolling=rolling(k_roll=50.0, gamma_roll=1e-9, mu_roll=0.05),
+        twisting=twisting("marshall"),
+    )
+    for r in results:
+        assert abs(r.energy_residual) <= 1e-9 * max(r.KE_in, c.Ws)
+        assert len(r.transitions) >= 4
+        times = [t for t, _, _ in r.transitions]
+        assert times == sorted(times) and 0.0 < times[0] and times[-1] < r.contact_time
+        for spans in r.stick.values():
+            assert all(0.0 <= a < b <= r.contact_time for a, b in spans)
+        assert min(r.W_friction, r.W_rolling, r.W_twisting, r.E_spring) >= 0.0
+        # the rolling torque's work is the rolling channel's alone: none without it
+        assert r.KE_out < r.KE_in
+
+
+@pytest.mark.parametrize(
+    ("build", "named"),
+    [
+        (lambda: tangential("mindlin", mu_s=-0.1), "tangential.mu_s = -0.1"),
+        (lambda: tangential("mindlin", mu_s=0.0), "tangential.mu_s = 0"),
+        (lambda: tangential("linear_nohistory", mu_s=0.3), "linear_nohistory"),
+        (lambda: tangential("mindlin", mu_s=0.3, k_roll=1.0), "tangential.k_roll"),
+        (lambda: tangential("linear_history", mu_s=0.3), "tangential.k_t is missing"),
+        (lambda: rolling(k_roll=1.0, gamma_roll=0.0), "rolling.mu_roll is missing"),
+        (lambda: Approach(1.0, 90.0), "angle = 90"),
+        (lambda: Approach(1.0, -1.0), "angle = -1"),
+        (lambda: Approach(0.0, 10.0), "v_impact = 0"),
+    ],
+)
+def test_bad_input_names_the_field(build, named):
+    with pytest.raises(InputError, match=named.replace("[", r"\[").replace(".", r"\.")):
+        build()
+
+
+def test_model_pairs_the_registry_refuses_are_errors_before_any_work():
+    pair = Pair(Sphere(5e-6, SILICA), Wall(SILICA), gamma=0.03)
+    with pytest.raises(InputError, match="give a tangential model too"):
+        simulate_oblique_impact(pair, 1.0, 30.0, twisting=twisting("marshall"))
+    with pytest.raises(InputError, match="a wall does not spin"):
+        simulate_oblique_impact(pair, 1.0, 30.0, spin=(0.0, 5.0), tangential=tangential(mu_s=0.3))
+    with pytest.raises(InputError, match="give a rolling model"):
+        simulate_oblique_impact(pair, 1.0, 30.0, rolling=tangential(mu_s=0.3))
