@@ -13,6 +13,7 @@ import pytest
 import dynamics
 from dynamics import Material, Pair, Sphere, Wall
 from dynamics.engine import executor
+from dynamics.peers.oblique_reference import reference_oblique_impact
 from dynamics.physics.oblique_impact import Approach, rolling, tangential, twisting
 from dynamics.physics.validation import InputError
 from dynamics.simulation.oblique import simulate_oblique_impact, simulate_oblique_impacts
@@ -86,8 +87,9 @@ def test_energy_budget_closes_with_stick_slip_rolling_and_twisting():
         assert times == sorted(times) and 0.0 < times[0] and times[-1] < r.contact_time
         for spans in r.stick.values():
             assert all(0.0 <= a < b <= r.contact_time for a, b in spans)
-        assert min(r.W_friction, r.W_rolling, r.W_twisting, r.E_spring) >= 0.0
-        # the rolling torque's work is the rolling channel's alone: none without it
+        # (Mindlin's k_t·a can give energy back as a grows at fixed history, so W_friction and
+        # Marshall's W_twisting may be negative: the sds rolling spring is constant)
+        assert min(r.W_rolling, r.E_spring) >= 0.0
         assert r.KE_out < r.KE_in
 
 
@@ -118,3 +120,79 @@ def test_model_pairs_the_registry_refuses_are_errors_before_any_work():
         simulate_oblique_impact(pair, 1.0, 30.0, spin=(0.0, 5.0), tangential=tangential(mu_s=0.3))
     with pytest.raises(InputError, match="give a rolling model"):
         simulate_oblique_impact(pair, 1.0, 30.0, rolling=tangential(mu_s=0.3))
+
+
+STEEL = Material(E=2.1e11, nu=0.29, rho=7800.0)
+ROLLING = dict(k_roll=50.0, gamma_roll=1e-9, mu_roll=0.05)
+
+
+def _cases():
+    """(pair, v, angle, spin, twist): unequal adhesive spheres with spins, a Hertz steel sphere on
+    a wall without and with spin, an adhesive sphere on a wall with spin and twist."""
+    spheres = Pair(Sphere(5e-6, SILICA), Sphere(8e-6, SILICA), gamma=0.03)
+    hertz = Pair(Sphere(5e-6, STEEL), Wall(STEEL), gamma=0.0)
+    wall = Pair(Sphere(5e-6, SILICA), Wall(SILICA), gamma=0.03)
+    v1 = dynamics.jkr_constants(spheres).v_stick
+    v3 = dynamics.jkr_constants(wall).v_stick
+    return [
+        (spheres, 1.5 * v1, 10.0, (3e4, -2e4), (1e5, 0.0)),
+        (spheres, 5.0 * v1, 30.0, (3e4, -2e4), (1e5, 0.0)),
+        (spheres, 20.0 * v1, 60.0, (0.0, 0.0), (0.0, 0.0)),
+        (hertz, 1.0, 20.0, (0.0, 0.0), (0.0, 0.0)),
+        (hertz, 1.0, 40.0, (1e5, 0.0), (0.0, 0.0)),
+        (wall, 3.0 * v3, 45.0, (2e4, 0.0), (5e4, 0.0)),
+    ]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("model", "stiffness"),
+    [("mindlin", {}), ("mindlin_rescale", {}), ("linear_history", {"k_t": 1e4})],
+)
+def test_agrees_with_the_independent_scipy_reference(model, stiffness):
+    """The JAX integrator against dynamics.peers.oblique_reference (scipy's DOP853 with its own
+    events, in a regularised time, sharing no code with it) with every channel on: the same
+    transitions at the same times (see below), and e_n, e_t, the contact time and the tangential
+    work, each to 1e-9 (the work of KE_in)."""
+    for pair, v, angle, spin, twist in _cases():
+        ours = simulate_oblique_impact(
+            pair,
+            v,
+            angle,
+            spin=spin,
+            twist=twist,
+            tangential=tangential(model, mu_s=MU, **stiffness),
+            rolling=rolling(**ROLLING),
+            twisting=twisting("marshall"),
+        )
+        ref = reference_oblique_impact(
+            pair,
+            v,
+            angle,
+            spin=spin,
+            twist=twist,
+            tangential=(model, dict(mu=MU, **stiffness)),
+            rolling=("sds", ROLLING),
+            twisting=("marshall", {}),
+        )
+        # (the reference can record a switch at the instant of a Hertz separation, where the
+        # limit and the force both vanish: no interval follows it)
+        inside = [x for x in ref.transitions if x[0] < ref.contact_time * (1.0 - 1e-9)]
+        assert [(c, m) for _, c, m in ours.transitions] == [
+            (c, m.split("->")[1]) for _, c, m in inside
+        ]
+        # A transition's time carries the state's error divided by the rate at which its residual
+        # crosses zero; where the Coulomb surface is met at a grazing angle that rate is small:
+        # linear_history at 30° has one switch 1.1e-8 of the contact off at rtol 1e-12, which at
+        # rtol 1e-13 agrees with the reference to 4e-17 s (docs/oblique.md, Checks). The others
+        # agree to 1e-10 of the contact.
+        np.testing.assert_allclose(
+            [t for t, _, _ in ours.transitions],
+            [t for t, _, _ in inside],
+            rtol=0.0,
+            atol=1e-7 * ref.contact_time,
+        )
+        assert abs(ours.e_n - ref.e_n) <= 1e-9
+        assert abs(ours.e_t - ref.e_t) <= 1e-9
+        assert abs(ours.contact_time / ref.contact_time - 1.0) <= 1e-9
+        assert abs(ours.W_friction - ref.W_friction) <= 1e-9 * ref.KE_in

@@ -59,6 +59,9 @@ MAX_SEGMENTS = 64
 #: A located crossing within this fraction of the step bound of a segment's start is the surface
 #: the segment started on (a freshly switched channel), not an event.
 _AT_START = 1e-12
+#: Segments in a row that may end on such a crossing alone before the contact is given up as an
+#: event not located.
+_NULL_SEGMENTS = 8
 
 
 class Channel(NamedTuple):
@@ -119,23 +122,26 @@ def _parts(y, args, channels: tuple[Channel, ...], damping: models.DampingModel)
     return slope, force, rate, w, kernels, v, s, modes
 
 
-def _stick_history_rate(c, ch: Channel, y, parts):
-    """dξ̃/dτ of channel c if it sticks: w̃·dt̃/dτ, plus Mindlin's rescaling while a decreases
-    (ξ ∝ a, d ln a/dτ = 2v/s)."""
+def _stick_history_rate(c, ch: Channel, xi, parts):
+    """dξ̃/dτ of channel c if it sticks with history ξ̃ = ``xi``: w̃·dt̃/dτ, plus Mindlin's
+    rescaling while a decreases (ξ ∝ a, d ln a/dτ = 2v/s)."""
     slope, _, _, w, _, v, s, _ = parts
     rate = w[c] * slope
     if ch.rescale:
         shrinking = (v < 0.0) & (s > 0.0)
-        rate = rate + jnp.where(shrinking, 2.0 * v * y[5 + 3 * c] / jnp.where(s > 0.0, s, 1.0), 0.0)
+        rate = rate + jnp.where(shrinking, 2.0 * v * xi / jnp.where(s > 0.0, s, 1.0), 0.0)
     return rate
 
 
 def _field(tau, y, args, channels: tuple[Channel, ...], damping: models.DampingModel):
-    parts = _parts(y, args, channels, damping)
+    return _field_of(y, _parts(y, args, channels, damping), args[2].eps, channels)
+
+
+def _field_of(y, parts, eps, channels: tuple[Channel, ...]):
+    """The vector field at y from its :func:`_parts`."""
     slope, force, rate, w, kernels, v, s, modes = parts
     drag = rate * v
     out = [v, (-force - drag) * slope, slope, drag * v * slope]
-    eps = args[2].eps
     for c, ch in enumerate(channels):
         if not ch.active:
             out += [jnp.zeros_like(s)] * 3
@@ -143,7 +149,7 @@ def _field(tau, y, args, channels: tuple[Channel, ...], damping: models.DampingM
         k, eta, limit = kernels[c]
         stick = modes[c] == 0.0
         phi = jnp.where(stick, -(k * y[5 + 3 * c] + eta * w[c]), modes[c] * limit)
-        dxi = jnp.where(stick, _stick_history_rate(c, ch, y, parts), 0.0)
+        dxi = jnp.where(stick, _stick_history_rate(c, ch, y[5 + 3 * c], parts), 0.0)
         out += [phi * slope, dxi, -eps * phi * w[c] * slope]
     return jnp.stack(out)
 
@@ -177,36 +183,43 @@ class _Model(NamedTuple):
 
 
 def _residuals(model: _Model, args, s_sep, unloading, settle_level):
-    """The event residuals of a segment, as functions of the state (a list; their order is the
-    order of :func:`_candidates`): each crosses zero upwards at its event."""
+    """The event residuals of a segment as one function of the state, returning them stacked (the
+    normal ones, then one per active channel): each crosses zero upwards at its event. The state's
+    parts, its vector field and the rate of every slipping channel's history on its limit (one
+    forward derivative for all channels) are computed once per evaluation."""
     kappa = args[0]
     u_rest = NORMAL.potential(NORMAL.point("zero_load", kappa), kappa)
-    found = [
-        lambda y: jnp.where(unloading, s_sep - y[0], -y[1]),  # separation / max compression
-        lambda y: jnp.where(unloading, y[1], -1.0),  # turning point in tension
-    ]
-    if model.damping.dissipative:
-        found.append(
-            lambda y: settle_level - (0.5 * y[1] * y[1] + NORMAL.potential(y[0], kappa) - u_rest)
-        )
-    field = model.system(args).field
-    for c, ch in enumerate(model.channels):
-        if not ch.active:
-            continue
+    active = [c for c, ch in enumerate(model.channels) if ch.active]
 
-        def channel_residual(y, c=c, ch=ch):
-            parts = model.parts(y, args)
+    def every(y):
+        found = [
+            jnp.where(unloading, s_sep - y[0], -y[1]),  # separation / maximum compression
+            jnp.where(unloading, y[1], -1.0),  # turning point in tension
+        ]
+        if model.damping.dissipative:
+            energy = 0.5 * y[1] * y[1] + NORMAL.potential(y[0], kappa) - u_rest
+            found.append(settle_level - energy)
+        if not active:
+            return jnp.stack(found)
+        parts = model.parts(y, args)
+        field = _field_of(y, parts, args[2].eps, model.channels)
+
+        def limits(z):
+            on = model.parts(z, args)
+            return jnp.stack([_limit_history(c, z, on) for c in active])
+
+        on_limit = jax.jvp(limits, (y,), (field,))[1]
+        for i, c in enumerate(active):
             k, eta, limit = parts[4][c]
             mode = parts[7][c]
             stick_g = jnp.abs(k * y[5 + 3 * c] + eta * parts[3][c]) - limit
-            on_limit = jax.jvp(
-                lambda z: _limit_history(c, z, model.parts(z, args)), (y,), (field(0.0, y, args),)
-            )[1]
-            slip_g = mode * (_stick_history_rate(c, ch, y, parts) - on_limit)
-            return jnp.where(mode == 0.0, stick_g, slip_g)
+            # (a slipping channel's history is its limit's: the state's is not integrated in slip)
+            xi = _limit_history(c, y, parts)
+            slip_g = mode * (_stick_history_rate(c, model.channels[c], xi, parts) - on_limit[i])
+            found.append(jnp.where(mode == 0.0, stick_g, slip_g))
+        return jnp.stack(found)
 
-        found.append(channel_residual)
-    return found
+    return every, len(active) + (3 if model.damping.dissipative else 2)
 
 
 def _rate(residual, field, args):
@@ -273,6 +286,7 @@ class _Loop(NamedTuple):
     y_max: jax.Array
     steps: jax.Array
     segments: jax.Array
+    nulls: jax.Array  # segments in a row that ended on no event (see segment)
     out_of_steps: jax.Array
     failed: jax.Array
     located: jax.Array
@@ -299,8 +313,8 @@ def contact(kappa, v0, s_sep, coef: Coefficients, model: _Model, beta=0.0) -> Ob
     def segment(c: _Loop) -> _Loop:
         args = (kappa, beta, coef, c.modes)
         system = model.system(args)
-        residuals = _residuals(model, args, s_sep, c.unloading, settle_level)
-        largest = lambda t, y, args, **_: jnp.max(jnp.stack([g(y) for g in residuals]))
+        every, n_residuals = _residuals(model, args, s_sep, c.unloading, settle_level)
+        largest = lambda t, y, args, **_: jnp.max(every(y))
         sol = diffrax.diffeqsolve(
             diffrax.ODETerm(system.field),
             integrator.SOLVERS[settings.solver](),
@@ -320,24 +334,24 @@ def contact(kappa, v0, s_sep, coef: Coefficients, model: _Model, beta=0.0) -> Ob
         base = sol.ys[-1]
         tau_end = sol.ts[-1]
         lower = integrator._last_step_bound(sol)
-        found = []
-        for g in residuals:
-            triggered = g(base) > 0.0
-            h, y_ev, ok = _locate(
-                base,
-                system,
-                g,
-                _rate(g, system.field, args),
-                settings,
-                jnp.where(triggered, lower, 0.0),
-            )
-            real = triggered & ok & (tau_end + h > _AT_START * MAX_STEP)
-            found.append((jnp.where(real, h, jnp.inf), y_ev, triggered & ~ok))
-        hs = jnp.stack([f[0] for f in found])
+        # every residual that is positive at the step end is located, as one vmapped search (one
+        # traced solver step and Newton loop instead of one per residual: a third of the compile)
+        triggered = every(base) > 0.0
+
+        def search(i, bound):
+            g = lambda y: every(y)[i]
+            return _locate(base, system, g, _rate(g, system.field, args), settings, bound)
+
+        h, y_found, ok = jax.vmap(search)(jnp.arange(n_residuals), jnp.where(triggered, lower, 0.0))
+        real = triggered & ok & (tau_end + h > _AT_START * MAX_STEP)
+        hs = jnp.where(real, h, jnp.inf)
         first = jnp.argmin(hs)
-        y_event = jnp.stack([f[1] for f in found])[first]
+        y_event = y_found[first]
         any_event = jnp.isfinite(hs[first])
-        missed = jnp.any(jnp.stack([f[2] for f in found])) & ~any_event
+        # no event: nothing below acts (first = −1 matches no residual), from the step end
+        first = jnp.where(any_event, first, -1)
+        y_event = jnp.where(any_event, y_event, base)
+        missed = jnp.any(triggered & ~ok) & ~any_event
         ended_on_event = sol.result == diffrax.RESULTS.event_occurred
         ran_out = sol.result == diffrax.RESULTS.max_steps_reached
 
@@ -385,8 +399,13 @@ def contact(kappa, v0, s_sep, coef: Coefficients, model: _Model, beta=0.0) -> Ob
         y_max = jnp.where(settled_loading, y_event, y_max)
         stick = jnp.where(c.modes == 0.0, y_event[2] - c.y[2], 0.0)
         failed = c.failed | ~ended_on_event
-        located = c.located & ~missed
-        stop = ends | ~any_event | ran_out | (c.segments + 1 >= MAX_SEGMENTS)
+        # Only a crossing at the segment's start was seen: a freshly stuck channel leaves its
+        # surface at second order (its stick residual's rate is −k̂ times the slip residual, zero
+        # at the switch), so a first short step can end a rounding above it. That is no event: the
+        # solve goes on from the step end, in the same modes (at most _NULL_SEGMENTS in a row).
+        null = ended_on_event & ~any_event & ~missed & (c.nulls < _NULL_SEGMENTS)
+        located = c.located & ~missed & (any_event | null | ~ended_on_event)
+        stop = ends | (~any_event & ~null) | ran_out | (c.segments + 1 >= MAX_SEGMENTS)
         return _Loop(
             y=y_next,
             modes=new_modes,
@@ -398,6 +417,7 @@ def contact(kappa, v0, s_sep, coef: Coefficients, model: _Model, beta=0.0) -> Ob
             y_max=y_max,
             steps=c.steps + sol.stats["num_accepted_steps"],
             segments=c.segments + 1,
+            nulls=jnp.where(null, c.nulls + 1, 0),
             out_of_steps=c.out_of_steps | ran_out | (~ends & (c.segments + 1 >= MAX_SEGMENTS)),
             failed=failed,
             located=located,
@@ -418,6 +438,7 @@ def contact(kappa, v0, s_sep, coef: Coefficients, model: _Model, beta=0.0) -> Ob
         y_max=y0,
         steps=jnp.zeros((), jnp.int32),
         segments=jnp.zeros((), jnp.int32),
+        nulls=jnp.zeros((), jnp.int32),
         out_of_steps=false,
         failed=false,
         located=jnp.ones((), bool),

@@ -17,9 +17,10 @@ from . import contact
 from . import validation as check
 from .bodies import Pair, Sphere
 from .contact.friction import FrictionModel
+from .contact.submodel import Kind
 
 #: The channels, in the order of every per-channel array (dynamics.numerics.oblique.CHANNELS).
-CHANNELS = ("tangential", "rolling", "twisting")
+CHANNELS: tuple[Kind, ...] = ("tangential", "rolling", "twisting")
 #: The moment of inertia of a solid sphere over m·R².
 SOLID_SPHERE = 0.4
 
@@ -37,7 +38,7 @@ class Friction:
     coefficients: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        kind = check.choice("friction kind", self.kind, CHANNELS)
+        kind: Kind = check.choice("friction kind", self.kind, CHANNELS)
         entry = contact.lookup(kind, self.model, field=f"{kind} model", normal=contact.JKR)
         if not isinstance(entry, FrictionModel):
             integrated = [n for n in contact.names(kind) if _integrated(kind, n)]
@@ -70,7 +71,7 @@ class Friction:
         return entry
 
 
-def _integrated(kind: str, name: str) -> bool:
+def _integrated(kind: Kind, name: str) -> bool:
     return isinstance(contact.lookup(kind, name), FrictionModel)
 
 
@@ -101,8 +102,8 @@ class Approach:
 
     v: float
     angle: float = 0.0
-    spin: tuple[float, float] = (0.0, 0.0)
-    twist: tuple[float, float] = (0.0, 0.0)
+    spin: tuple[float, ...] = (0.0, 0.0)  # two values (checked)
+    twist: tuple[float, ...] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "v", check.real("v_impact", self.v, low=0.0, low_open=True))

@@ -250,7 +250,9 @@ def _result(
 
 
 def _transitions(out: dict) -> list[tuple[float, str, str]]:
-    found = []
+    """The channels' stick–slip transitions in time order: (t from contact formation, channel, the
+    mode it switched to)."""
+    found: list[tuple[float, str, str]] = []
     for t, c, mode in zip(
         out["transition_time"], out["transition_channel"], out["transition_mode"]
     ):
