@@ -42,8 +42,9 @@ def test_gross_sliding_is_the_rigid_body_result():
 @pytest.mark.slow
 def test_angle_zero_is_the_head_on_impact():
     """At angle 0 without spin the tangential state stays zero and the steps are the head-on
-    program's: bit for bit on the public jax.jit path (where both are compiled alike), and to
-    rounding against the fast path (whose XLA options fuse the loops differently)."""
+    program's: e_n bit for bit on the public jax.jit path (where both are compiled alike), and to
+    rounding on the fast path (the head-on width-one program is one kernel without vmap, the
+    oblique one vmapped: XLA fuses them differently)."""
     pair = Pair(Sphere(5e-6, SILICA), Sphere(5e-6, SILICA), gamma=0.03)
     v = np.array([0.5, 1.2, 2.0, 10.0, 100.0]) * dynamics.jkr_constants(pair).v_stick
     oblique = simulate_oblique_impacts(
@@ -51,15 +52,19 @@ def test_angle_zero_is_the_head_on_impact():
     )
     fast = dynamics.simulate_impacts(pair, v, throw=False)
     np.testing.assert_allclose([r.e_n for r in oblique], fast.e_n, rtol=1e-13, atol=0.0)
+    assert [r.steps for r in oblique] == list(fast.steps)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             executor.use_public_path("the oblique test compares the two compiled alike")
             public = dynamics.simulate_impacts(pair, v, throw=False)
+            oblique_public = simulate_oblique_impacts(
+                pair, v, 0.0, tangential=tangential("mindlin", mu_s=MU), throw=False
+            )
     finally:
         executor.use_fast_path()
-    assert [r.e_n for r in oblique] == list(public.e_n)
-    assert [r.steps for r in oblique] == list(public.steps)
+    assert [r.e_n for r in oblique_public] == list(public.e_n)
+    assert [r.steps for r in oblique_public] == list(public.steps)
     assert all(r.transitions == [] and r.W_friction == 0.0 for r in oblique)
 
 

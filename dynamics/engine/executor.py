@@ -39,6 +39,7 @@ from typing import NamedTuple, TypeAlias, TypeVar
 
 import numpy as np
 
+from ..numerics import oblique_model
 from ..numerics import program as impact_program
 from ..numerics.settings import Settings
 from ..physics.damping import eta_for_beta
@@ -73,6 +74,27 @@ def canary(settings: Settings) -> np.ndarray:
     return row
 
 
+#: The oblique canary's channels: initial relative velocities [m/s] (slip, roll, twist), a
+#: mobility [1/kg] (CANARY's m* with solid spheres' rotation), and per channel the prefactors K, D,
+#: G, Mu where it acts (a Mindlin-like, an sds-like and a Marshall-like channel).
+CANARY_OBLIQUE = (
+    (0.6, 0.05, 0.02),
+    3.5 / CANARY[2] * np.array([[1.0, 0.3, 0.0], [0.3, 0.6, 0.0], [0.0, 0.0, 0.6]]),
+    np.array([[3.0e10, 0.5, 0.0, 0.3], [50.0, 0.0, 1e-9, 0.05], [2.0e20, 1e10, 0.0, 8.0e4]]),
+)
+
+
+def _canary(kind: Kind) -> np.ndarray:
+    """The canary row of a program of ``kind``: :func:`canary`, and for an oblique program the
+    channels of CANARY_OBLIQUE that its model has (zeros for the others)."""
+    row = canary(kind.settings)
+    if kind.model is None:
+        return row
+    velocities, mobility, prefactors = CANARY_OBLIQUE
+    active = np.array([ch.active for ch in kind.model.channels], float)[:, None]
+    return np.concatenate([row, velocities, mobility.ravel(), (prefactors * active).ravel()])
+
+
 class Program(NamedTuple):
     """A compiled impact program of one width, and how it was obtained."""
 
@@ -87,33 +109,63 @@ def width(n: int, dense: bool) -> int:
     return 1 if dense or n <= ONE_BY_ONE else WIDE
 
 
+class Kind(NamedTuple):
+    """A family of programs and one static description of it: the head-on impact program of
+    ``settings`` (``model`` None), or the oblique one of ``model``
+    (:class:`dynamics.numerics.oblique_model.Model`, whose settings are ``settings``). Every
+    function of this module that makes, names, caches or checks a program takes one, so both
+    families share one path."""
+
+    settings: Settings
+    model: oblique_model.Model | None = None
+
+    @property
+    def name(self) -> str:
+        """The cache's name of the family."""
+        return "impact" if self.model is None else "oblique"
+
+    def inputs(self) -> int:
+        return len(impact_program.INPUTS) if self.model is None else oblique_model.N_INPUTS
+
+    def jitted(self):
+        """The family's function under ``jax.jit`` and its static arguments (imports JAX)."""
+        if self.model is None:
+            return impact_program.jitted(), dict(settings=self.settings)
+        from ..numerics import oblique  # (diffrax only when an oblique program is traced)
+
+        return oblique.jitted(), dict(model=self.model)
+
+
 def program(width: int, settings: Settings, notify: Callable[[str], None] | None = None) -> Program:
-    """The program of ``width`` impacts for ``settings``: from this process's memory, the disk
-    cache, or compiled (and then stored). ``notify`` is told before a compile starts."""
-    found = _loaded.get((width, settings))
+    """The head-on program of ``width`` impacts for ``settings``: from this process's memory, the
+    disk cache, or compiled (and then stored). ``notify`` is told before a compile starts."""
+    return obtain(Kind(settings), width, notify)
+
+
+def obtain(kind: Kind, width: int, notify: Callable[[str], None] | None = None) -> Program:
+    """The program of ``kind`` and ``width``, as :func:`program` finds or makes it."""
+    found = _loaded.get((width, kind))
     if found is not None:
         return found
     with _building:  # one thread builds a program; others that need it wait and take it from memory
-        found = _loaded.get((width, settings))
+        found = _loaded.get((width, kind))
         if found is not None:
             return found
-        obtained = _made(width, settings, notify)
-        _loaded[(width, settings)] = obtained._replace(seconds=0.0, source="memory")
+        obtained = _made(width, kind, notify)
+        _loaded[(width, kind)] = obtained._replace(seconds=0.0, source="memory")
     return obtained
 
 
-def _made(width: int, settings: Settings, notify: Callable[[str], None] | None) -> Program:
+def _made(width: int, kind: Kind, notify: Callable[[str], None] | None) -> Program:
     """The program, along the fast path (:mod:`dynamics.engine.runtime`) unless jaxlib's client
     layer has been found not to be what it expects; then along the public path."""
     if not _public:
         try:
             made_with = jax_settings()  # here, not in the thread, by when JAX may be half imported
-            return _beside_jax_import(
-                functools.partial(_obtain, width, settings, notify, made_with)
-            )
+            return _beside_jax_import(functools.partial(_obtain, width, kind, notify, made_with))
         except runtime.PrivateLayerChanged as exc:
             use_public_path(str(exc))
-    return _obtain_public(width, settings, notify)
+    return _obtain_public(width, kind, notify)
 
 
 class RuntimeFallbackWarning(UserWarning):
@@ -186,7 +238,7 @@ def _beside_jax_import(work: Callable[[], _Result]) -> _Result:
         raise
 
 
-_loaded: dict[tuple[int, Settings], Program] = {}
+_loaded: dict[tuple[int, Kind], Program] = {}
 _building = threading.Lock()
 
 
@@ -195,32 +247,41 @@ def clear_memory() -> None:
     _loaded.clear()
 
 
-def shapes(width: int) -> list[tuple[int, ...]]:
-    """The argument shapes of the program of ``width`` impacts: one row of INPUTS an impact."""
-    return [(width, len(impact_program.INPUTS))]
+def shapes(width: int, kind: Kind | None = None) -> list[tuple[int, ...]]:
+    """The argument shapes of the program of ``width`` impacts: one row of inputs an impact (of
+    the head-on program where ``kind`` is None)."""
+    return [(width, len(impact_program.INPUTS) if kind is None else kind.inputs())]
 
 
-def describe(width: int, settings: Settings, made_with: dict[str, str]) -> dict:
-    """What distinguishes the program of ``width`` and ``settings`` from the others, for its cache
-    key: its settings, shapes, columns, the client it is compiled for and the JAX settings it is
-    traced with (``made_with``, from :func:`jax_settings`)."""
-    return dict(
+def describe(width: int, settings: Settings | Kind, made_with: dict[str, str]) -> dict:
+    """What distinguishes the program of ``width`` and ``settings`` (or of a :class:`Kind`) from
+    the others, for its cache key: its settings, shapes, columns, the client it is compiled for and
+    the JAX settings it is traced with (``made_with``, from :func:`jax_settings`); an oblique
+    program's model and outputs too."""
+    kind = settings if isinstance(settings, Kind) else Kind(settings)
+    described = dict(
         width=width,
-        settings=settings._asdict(),
-        inputs=list(shapes(width)[0]),
+        settings=kind.settings._asdict(),
+        inputs=list(shapes(width, kind)[0]),
         columns=list(impact_program.COLUMNS),
         backend=runtime.identity(),
         jax_settings=made_with,
     )
+    if kind.model is not None:
+        outputs = [[name, list(shape)] for name, shape in oblique_model.OUTPUTS]  # (as JSON reads)
+        described.update(model=kind.model.describe(), outputs=outputs)
+    return described
 
 
-def trace(width: int, settings: Settings) -> str:
-    """The StableHLO text of the program of ``width`` impacts for ``settings``, as it is traced for
-    :func:`dynamics.engine.runtime.target` (imports JAX and diffrax)."""
-    one_kernel = runtime.one_kernel_helps()
-    return runtime.lower(
-        impact_program.jitted(), shapes(width), settings=settings, one_kernel_if_single=one_kernel
-    )
+def trace(width: int, settings: Settings | Kind) -> str:
+    """The StableHLO text of the program of ``width`` impacts for ``settings`` (or a
+    :class:`Kind`), as it is traced for :func:`dynamics.engine.runtime.target` (imports JAX and
+    diffrax)."""
+    kind = settings if isinstance(settings, Kind) else Kind(settings)
+    function, static = kind.jitted()
+    if kind.model is None:
+        static["one_kernel_if_single"] = runtime.one_kernel_helps()
+    return runtime.lower(function, shapes(width, kind), **static)
 
 
 def jax_settings() -> dict[str, str]:
@@ -240,33 +301,33 @@ def jax_settings() -> dict[str, str]:
     return {} if context == shipped.default_trace_context() else context
 
 
-def _obtain(width: int, settings: Settings, notify, made_with: dict[str, str]) -> Program:
-    described = describe(width, settings, made_with)
-    listed = shipped.find(described)
+def _obtain(width: int, kind: Kind, notify, made_with: dict[str, str]) -> Program:
+    described = describe(width, kind, made_with)
+    listed = shipped.find(described) if kind.model is None else None
     # the trace a program is compiled from is in its key: a program compiled from a shipped trace
     # that was altered (its index with it) is never loaded for the pristine one
-    described["shipped_trace"] = listed and listed["sha256"]
-    entry = cache.key("impact", described)
+    if kind.model is None:
+        described["shipped_trace"] = listed and listed["sha256"]
+    entry = cache.key(kind.name, described)
     clock = _Clock()
+    arguments = shapes(width, kind)
     loaded = cache.load(
         entry,
         described,
-        functools.partial(
-            _check_loaded, shapes=shapes(width), width=width, settings=settings, clock=clock
-        ),
+        functools.partial(_check_loaded, shapes=arguments, width=width, kind=kind, clock=clock),
     )
     if loaded is not None:
         return Program(loaded, width, clock.seconds(), "loaded")
-    _announce(notify, width, settings, "later runs load it from the cache")
+    _announce(notify, width, kind, "later runs load it from the cache")
     text = shipped.text(listed) if listed is not None else None
     if text is None:  # not a default program, or the shipped trace is not this process's
         clock.wait_for_jax()
-        text = trace(width, settings)
+        text = trace(width, kind)
         cache.stats["traced"] += 1
-    compiled = runtime.compile_module(text, shapes(width))
+    compiled = runtime.compile_module(text, arguments)
     cache.stats["compiled"] += 1
     seconds = clock.seconds()
-    canary = _outputs(compiled, width, settings)  # (the first call: a changed call path shows here)
+    canary = _outputs(compiled, width, kind)  # (the first call: a changed call path shows here)
     if cache.directory() is not None:
         try:
             cache.store(
@@ -283,27 +344,30 @@ def _obtain(width: int, settings: Settings, notify, made_with: dict[str, str]) -
     return Program(compiled, width, seconds, "compiled")
 
 
-def _obtain_public(width: int, settings: Settings, notify) -> Program:
+def _obtain_public(width: int, kind: Kind, notify) -> Program:
     """The program traced and compiled by ``jax.jit`` (:mod:`dynamics.engine.public_jit`): no
     cache, no shipped trace, JAX's default backend and options."""
-    _announce(notify, width, settings, "on JAX's public jit, which this process keeps")
+    _announce(notify, width, kind, "on JAX's public jit, which this process keeps")
     clock = _Clock()
     clock.wait_for_jax()
-    compiled = public_jit.compile_function(
-        impact_program.jitted(), shapes(width), settings=settings, one_kernel_if_single=False
-    )
+    function, static = kind.jitted()
+    if kind.model is None:
+        static["one_kernel_if_single"] = False
+    compiled = public_jit.compile_function(function, shapes(width, kind), **static)
     cache.stats["traced"] += 1
     cache.stats["compiled"] += 1
     return Program(compiled, width, clock.seconds(), "compiled")
 
 
-def _announce(notify, width: int, settings: Settings, after: str) -> None:
-    """Tell ``notify`` (if any) that the program of ``width`` and ``settings`` is compiled now."""
+def _announce(notify, width: int, kind: Kind, after: str) -> None:
+    """Tell ``notify`` (if any) that the program of ``width`` and ``kind`` is compiled now."""
     if notify is not None:
+        settings = kind.settings
         plural = "s" if width > 1 else ""
         dense = ", with trajectories" if settings.samples else ""
+        family = "impact" if kind.model is None else "oblique impact"
         notify(
-            f"compiling the impact program ({settings.solver}, rtol {settings.rtol:g}, "
+            f"compiling the {family} program ({settings.solver}, rtol {settings.rtol:g}, "
             f"{settings.separation} rule, {width} impact{plural} a call{dense}); {after}"
         )
 
@@ -328,13 +392,13 @@ class _Clock:
 
 
 def _check_loaded(
-    payload: bytes, header: dict, *, shapes, width: int, settings: Settings, clock: _Clock
+    payload: bytes, header: dict, *, shapes, width: int, kind: Kind, clock: _Clock
 ) -> runtime.Executable:
     """Deserialize a cached program and run the canary: it must give the recorded outputs
     exactly."""
     loaded = runtime.deserialize(payload, shapes)
     clock.wait_for_jax()  # (the call needs JAX's array types)
-    got = _outputs(loaded, width, settings)
+    got = _outputs(loaded, width, kind)
     recorded = header["canary"]
     if len(got) != len(recorded) or not all(
         np.array_equal(g, np.asarray(r), equal_nan=True) for g, r in zip(got, recorded)
@@ -343,9 +407,9 @@ def _check_loaded(
     return loaded
 
 
-def _outputs(call: runtime.Executable, width: int, settings: Settings) -> list[np.ndarray]:
-    """The program's outputs for the canary impact (:func:`canary`) in every row."""
-    return call(np.tile(canary(settings), (width, 1)))
+def _outputs(call: runtime.Executable, width: int, kind: Kind) -> list[np.ndarray]:
+    """The program's outputs for the canary impact (:func:`_canary`) in every row."""
+    return call(np.tile(_canary(kind), (width, 1)))
 
 
 def run(
@@ -357,8 +421,24 @@ def run(
     notify: Callable[[str], None] | None = None,
     remote: Remote | None = None,
 ) -> tuple[np.ndarray, np.ndarray | None]:
-    """The program's rows (program.COLUMNS) for the rows of ``inputs`` (program.INPUTS), and the
-    dense samples or None, in the order of ``inputs``.
+    """The head-on program's rows (program.COLUMNS) for the rows of ``inputs`` (program.INPUTS),
+    and the dense samples or None, in the order of ``inputs`` (:func:`run_kind`)."""
+    out = run_kind(
+        inputs, Kind(settings), progress=progress, timing=timing, notify=notify, remote=remote
+    )
+    return out[0], (out[1] if settings.samples else None)
+
+
+def run_kind(
+    inputs: np.ndarray,
+    kind: Kind,
+    *,
+    progress: bool = False,
+    timing: dict | None = None,
+    notify: Callable[[str], None] | None = None,
+    remote: Remote | None = None,
+) -> list[np.ndarray]:
+    """The outputs of the program of ``kind`` for the rows of ``inputs``, in their order.
 
     Chunks run on a thread pool, one per core: XLA's CPU loops use one core per call, and a
     compiled call releases the GIL. A batch of several chunks is sorted by its dimensionless
@@ -366,9 +446,9 @@ def run(
     as its slowest member). With ``remote`` (:data:`Remote`) the chunks are computed by it instead,
     e.g. on the workers of a Dask cluster, each with its own copy of the program."""
     n = inputs.shape[0]
-    size = width(n, settings.samples > 0)
+    size = width(n, kind.settings.samples > 0)
     distributed = remote is not None and n > 1
-    compiled = None if distributed else program(size, settings, notify)
+    compiled = None if distributed else obtain(kind, size, notify)
     if timing is not None and compiled is not None and compiled.source != "memory":
         timing["compile"] = timing.get("compile", 0.0) + compiled.seconds
         timing.setdefault("programs", []).append(compiled.source)
@@ -377,7 +457,7 @@ def run(
         out = compiled.call(inputs)
         if timing is not None:
             timing["run"] = timing.get("run", 0.0) + time.perf_counter() - start
-        return out[0], (out[1] if settings.samples else None)
+        return out
     if size > 1 and n > size:
         given = dict(zip(impact_program.INPUTS, inputs.T))
         sc = impact_scales(
@@ -419,11 +499,10 @@ def run(
             pieces = list(results)
     if timing is not None:
         timing["run"] = timing.get("run", 0.0) + time.perf_counter() - start
-    merged = [
+    return [
         _unsort(order, [idx.size for idx in chunks], [p[i] for p in pieces])
         for i in range(len(pieces[0]))
     ]
-    return merged[0], (merged[1] if settings.samples else None)
 
 
 def padded(idx: np.ndarray, size: int) -> np.ndarray:

@@ -35,7 +35,7 @@ are those of the head-on program.
 
 from __future__ import annotations
 
-from functools import partial
+from functools import cache, partial
 from typing import NamedTuple
 
 import diffrax
@@ -47,33 +47,16 @@ from ..physics import contact as models
 from ..physics.scaling import impact_scales
 from . import integrator
 from .integrator import MAX_STEP, NORMAL, SETTLED, _locate, _System
-from .settings import Settings
+from .oblique_model import CHANNELS, MAX_SEGMENTS, OUTPUTS, Channel, Model
 
-#: The channels, in the order of the state and of every per-channel array.
-CHANNELS = ("tangential", "rolling", "twisting")
 #: Components of the state: the normal four, then (J̃, ξ̃, W̃) per channel.
 SIZE = 4 + 3 * len(CHANNELS)
-#: Segments of one contact at most: two normal phases and every stick–slip transition. A contact
-#: that needs more ends with the status out_of_steps.
-MAX_SEGMENTS = 64
 #: A located crossing within this fraction of the step bound of a segment's start is the surface
 #: the segment started on (a freshly switched channel), not an event.
 _AT_START = 1e-12
 #: Segments in a row that may end on such a crossing alone before the contact is given up as an
 #: event not located.
 _NULL_SEGMENTS = 8
-
-
-class Channel(NamedTuple):
-    """A channel's static description: whether it acts, and the powers of ã = a/A in its
-    stiffness k̂ = k₀·ã^p, damping η̂ = d₀·c̃·ã^r + g₀ (c̃ the normal damping rate) and limit
-    L̂ = m₀·ã^q·F̃ncrit; ``rescale``: Mindlin's rescaling of the history with a on unloading."""
-
-    active: bool = False
-    stiffness_power: int = 0
-    damping_power: int = 0
-    limit_power: int = 0
-    rescale: bool = False
 
 
 class Coefficients(NamedTuple):
@@ -168,21 +151,16 @@ def _limit_history(c, y, parts):
     return jnp.where(k > 0.0, -(modes[c] * limit + eta * w[c]) / safe, 0.0)
 
 
-class _Model(NamedTuple):
-    """The static description of a program: the channels, the damping model, the settings."""
-
-    channels: tuple[Channel, ...]
-    damping: models.DampingModel
-    settings: Settings
-
-    def system(self, args) -> _System:
-        return _System(partial(_field, channels=self.channels, damping=self.damping), args, _norm)
-
-    def parts(self, y, args):
-        return _parts(y, args, self.channels, self.damping)
+def _system(model: Model, args) -> _System:
+    """The vector field of a segment, its arguments and its error norm."""
+    return _System(partial(_field, channels=model.channels, damping=model.damping), args, _norm)
 
 
-def _residuals(model: _Model, args, s_sep, unloading, settle_level):
+def _model_parts(model: Model, y, args):
+    return _parts(y, args, model.channels, model.damping)
+
+
+def _residuals(model: Model, args, s_sep, unloading, settle_level):
     """The event residuals of a segment as one function of the state, returning them stacked (the
     normal ones, then one per active channel): each crosses zero upwards at its event. The state's
     parts, its vector field and the rate of every slipping channel's history on its limit (one
@@ -201,11 +179,11 @@ def _residuals(model: _Model, args, s_sep, unloading, settle_level):
             found.append(settle_level - energy)
         if not active:
             return jnp.stack(found)
-        parts = model.parts(y, args)
+        parts = _model_parts(model, y, args)
         field = _field_of(y, parts, args[2].eps, model.channels)
 
         def limits(z):
-            on = model.parts(z, args)
+            on = _model_parts(model, z, args)
             return jnp.stack([_limit_history(c, z, on) for c in active])
 
         on_limit = jax.jvp(limits, (y,), (field,))[1]
@@ -227,13 +205,13 @@ def _rate(residual, field, args):
     return lambda y: jax.jvp(residual, (y,), (field(0.0, y, args),))[1]
 
 
-def _initial_modes(model: _Model, y0, args):
+def _initial_modes(model: Model, y0, args):
     """Each channel's mode when contact forms: stick where the force that sticking needs is within
     the limit. With adhesion the limit is finite at once (Fncrit = (10/9)·Fc); a Hertz contact
     starts with a zero limit and stiffness, and its mode follows from the leading powers of t of
     the stick force and the limit (docs/oblique.md, The first instant)."""
     kappa, beta, coef, _ = args
-    parts = model.parts(y0, args)
+    parts = _model_parts(model, y0, args)
     v0 = y0[1]
     modes = []
     for c, ch in enumerate(model.channels):
@@ -248,7 +226,7 @@ def _initial_modes(model: _Model, y0, args):
     return jnp.stack(modes)
 
 
-def _hertz_mode(model: _Model, ch: Channel, c: int, coef, beta, v0):
+def _hertz_mode(model: Model, ch: Channel, c: int, coef, beta, v0):
     """The first mode of channel c of a Hertz contact (κ = 0): ã = (v₀t̃)^½ and F̃n = (4/3)(v₀t̃)^(3/2)
     at first, and in stick ξ̃ = w̃⁰·t̃, so the stick force is a sum of powers of t̃ (spring
     k₀·w̃⁰·v₀^(p/2)·t̃^(1+p/2), normal-damping share d₀·β·w̃⁰·v₀^((r+d)/2)·t̃^((r+d)/2), own
@@ -295,7 +273,7 @@ class _Loop(NamedTuple):
     back_bound: jax.Array  # from the last event back to its step's bound (the hidden-turn repair)
 
 
-def contact(kappa, v0, s_sep, coef: Coefficients, model: _Model, beta=0.0) -> ObliqueSolution:
+def contact(kappa, v0, s_sep, coef: Coefficients, model: Model, beta=0.0) -> ObliqueSolution:
     """Integrate one oblique contact phase (see the module docstring): adhesion kappa, normal speed
     v0 > 0 at alpha = 0, the separation point s_sep, the channels' coefficients ``coef``."""
     settings = model.settings
@@ -312,7 +290,7 @@ def contact(kappa, v0, s_sep, coef: Coefficients, model: _Model, beta=0.0) -> Ob
 
     def segment(c: _Loop) -> _Loop:
         args = (kappa, beta, coef, c.modes)
-        system = model.system(args)
+        system = _system(model, args)
         every, n_residuals = _residuals(model, args, s_sep, c.unloading, settle_level)
         largest = lambda t, y, args, **_: jnp.max(every(y))
         sol = diffrax.diffeqsolve(
@@ -360,7 +338,7 @@ def contact(kappa, v0, s_sep, coef: Coefficients, model: _Model, beta=0.0) -> Ob
         turning = first == 1
         settling = (first == 2) if damped else jnp.zeros((), bool)
         offset = 3 if damped else 2
-        parts = model.parts(y_event, args)
+        parts = _model_parts(model, y_event, args)
         # every slipping channel's history onto its limit (it is not integrated in slip)
         y_next = y_event
         for ch_i in range(n_channels):
@@ -452,7 +430,7 @@ def contact(kappa, v0, s_sep, coef: Coefficients, model: _Model, beta=0.0) -> Ob
     # integrator.contact repairs it; only the pull_off rule can need it)
     hidden = end.turned & (y_end[0] < s_sep)
     args = (kappa, beta, coef, end.modes)
-    system = model.system(args)
+    system = _system(model, args)
     located = end.located
     if settings.separation == "pull_off":
         curvature = jnp.maximum(system.field(0.0, y_end, args)[1], 1e-300)
@@ -469,7 +447,7 @@ def contact(kappa, v0, s_sep, coef: Coefficients, model: _Model, beta=0.0) -> Ob
         located = located & located_back
         y_end = jnp.where(hidden, y_sep, y_end)
     separated = end.separated | hidden
-    parts = model.parts(y_end, args)
+    parts = _model_parts(model, y_end, args)
     spring = jnp.stack(
         [
             0.5 * coef.eps * parts[4][c][0] * y_end[5 + 3 * c] ** 2
@@ -506,20 +484,7 @@ def contact(kappa, v0, s_sep, coef: Coefficients, model: _Model, beta=0.0) -> Ob
     )
 
 
-#: One oblique impact: the head-on program's inputs (dynamics.numerics.program.INPUTS, v_impact
-#: the normal speed), the channels' initial relative velocities w⁰ [m/s], the mobility matrix M
-#: [1/kg] row by row, and per channel the SI prefactors K, D, G, Mu of k = K·a^p,
-#: η = D·η_n(a)·a^r + G, L = Mu·a^q·Fncrit (dynamics.physics.oblique_impact.channels).
-N_INPUTS = 7 + 3 + 9 + 12
-
-
-def model(channels, damping: str, settings: Settings) -> _Model:
-    """The static description of an oblique program: ``channels`` as (active, p, r, q, rescale)
-    per channel, the damping model's name, the solver settings."""
-    return _Model(tuple(Channel(*c) for c in channels), models.lookup("damping", damping), settings)
-
-
-def outcome(x, model: _Model) -> dict:
+def outcome(x, model: Model) -> dict:
     """One oblique impact from its row of inputs (:data:`N_INPUTS`): the head-on result fields
     (dynamics.numerics.program.normal_values) and the channels' outcome, in SI units."""
     from . import program
@@ -568,7 +533,14 @@ def outcome(x, model: _Model) -> dict:
     return values
 
 
-@partial(jax.jit, static_argnames=("model",))
-def outcomes(x, model: _Model) -> dict:
-    """:func:`outcome` over the rows of ``x``, shape (n, N_INPUTS)."""
-    return jax.vmap(partial(outcome, model=model))(x)
+def outcomes(x, model: Model) -> tuple:
+    """:func:`outcome` over the rows of ``x``, shape (n, oblique_model.N_INPUTS): the outputs in
+    the order of :data:`~dynamics.numerics.oblique_model.OUTPUTS`, each of shape (n, ...)."""
+    out = jax.vmap(partial(outcome, model=model))(x)
+    return tuple(jnp.asarray(out[name], dtype=jnp.float64) for name, _ in OUTPUTS)
+
+
+@cache
+def jitted():
+    """:func:`outcomes` under ``jax.jit``, the model static."""
+    return jax.jit(outcomes, static_argnames=("model",))

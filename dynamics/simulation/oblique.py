@@ -6,20 +6,20 @@ transition an event, and closes each impact's energy budget from the integrated 
 energy after comes from the integrated impulses, each channel's work from its own integrated power,
 and the residual between them measures the integration.
 
-The oblique programs are compiled by ``jax.jit`` in each process (inside ``jax.enable_x64``, a
-thread-local context: the host's JAX configuration stays as it is); the program cache and the
-shipped traces of :mod:`dynamics.engine` hold only the head-on programs so far."""
+The oblique programs run through the engine as the head-on ones do
+(:mod:`dynamics.engine.executor`): compiled once (~25 s for all three channels), stored in the
+program cache and loaded from it by later processes; no oblique trace ships with the package."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cache
 
 import numpy as np
 
-from ..numerics import oblique as numerics
+from ..engine import executor
+from ..numerics import oblique_model
 from ..numerics.settings import (
     DEFAULT_ATOL,
     DEFAULT_MAX_STEPS,
@@ -100,16 +100,10 @@ class ObliqueResult:
         )
 
 
-@cache
-def _outcomes():
-    """The compiled batch function (JAX imported on first use)."""
-    return numerics.outcomes
-
-
 def _rows(pair: Pair, approaches: Sequence[Approach], damping: Damping, parts) -> np.ndarray:
     static, prefactors = parts
     m = mobility(pair)
-    rows = np.empty((len(approaches), numerics.N_INPUTS))
+    rows = np.empty((len(approaches), oblique_model.N_INPUTS))
     for i, approach in enumerate(approaches):
         rows[i, :7] = (
             pair.R_eff,
@@ -166,11 +160,11 @@ def simulate_oblique_impacts(
         separation=jkr.separation_rule(separation),
         damping=damping.model,
     )
-    model = numerics.model(parts[0], damping.model, settings)
-    import jax
-
-    with jax.enable_x64(True):
-        out = jax.device_get(_outcomes()(_rows(pair, approaches, damping, parts), model))
+    model = oblique_model.model(parts[0], damping.model, settings)
+    outputs = executor.run_kind(
+        _rows(pair, approaches, damping, parts), executor.Kind(settings, model)
+    )
+    out = {name: values for (name, _), values in zip(oblique_model.OUTPUTS, outputs)}
     active = tuple(name for name, c in zip(CHANNELS, parts[0]) if c[0])
     results = [
         _result(pair, a, {k: np.asarray(x)[i] for k, x in out.items()}, settings, active)
