@@ -4,7 +4,8 @@
                                     and write figures to ./jkr-impact-output
 ``jkr-impact run SCENE.toml``       run a scene file (``--out DIR``, ``--json``, ``--quiet``,
                                     ``--scheduler tcp://host:8786`` for a Dask cluster)
-``jkr-impact show-default``         print the default scene, a template for your own
+``jkr-impact show-default [oblique]``  print the default scene, a template for your own (or
+                                    the example oblique scene)
 ``jkr-impact figures [SCENE.toml]``  closed-form figures of a pair (branch, restitution,
                                     peeling, pressure)
 ``jkr-impact fmu build [-o PATH] [--fmi 2|3]``  build JKRImpact.fmu (Co-Simulation) with the
@@ -158,7 +159,14 @@ def _parser() -> argparse.ArgumentParser:
         metavar="ADDRESS",
         help="run the impacts on this Dask scheduler's cluster, e.g. tcp://host:8786",
     )
-    sub.add_parser("show-default", help="print the built-in default scene")
+    show = sub.add_parser("show-default", help="print the built-in default scene")
+    show.add_argument(
+        "example",
+        nargs="?",
+        choices=("default", "oblique"),
+        default="default",
+        help="which built-in scene: the head-on default (default) or the oblique example",
+    )
     fig = sub.add_parser(
         "figures",
         help="draw the closed-form figures of a scene's pair (no time integration)",
@@ -225,7 +233,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "show-default":  # a file of the package: nothing to import
         print(
             resources.files("dynamics.app")
-            .joinpath("scenes/default.toml")
+            .joinpath(f"scenes/{args.example}.toml")
             .read_text(encoding="utf-8"),
             end="",
         )

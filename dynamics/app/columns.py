@@ -38,6 +38,22 @@ if TYPE_CHECKING:
 #: The unit of every column: every result field's (dynamics.physics.results.UNITS), the impact's
 #: index (its row in the run's other tables) and the contact time by quadrature.
 UNITS = {**RESULT_UNITS, "impact": "", "contact_time_quadrature": "s"}
+#: The columns of an oblique scene's table that the head-on tables do not have
+#: (dynamics.app.oblique_run; angles in degrees, spins in rad/s; docs/oblique.md for the signs).
+OBLIQUE_UNITS = {
+    "angle": "deg",
+    "rebound_angle": "deg",
+    **dict.fromkeys(
+        ("v_normal_in", "v_tangential_in", "v_slip_in", "v_normal_out", "v_slip_out"), "m/s"
+    ),
+    **dict.fromkeys(("u1_out", "u2_out"), "m/s"),
+    **dict.fromkeys(
+        (f"{s}{b}_{w}" for s in ("spin", "twist") for b in "12" for w in ("in", "out")), "rad/s"
+    ),
+    **dict.fromkeys(("e_t", "impulse_ratio", "transitions"), "1"),
+    **dict.fromkeys(("KE_in", "KE_out", "W_friction", "W_rolling", "W_twisting", "E_spring"), "J"),
+}
+UNITS |= OBLIQUE_UNITS
 #: The key of the file-level metadata (JSON): units, conventions and what the caller adds.
 METADATA_KEY = b"jkr-impact"
 

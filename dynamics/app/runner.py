@@ -28,10 +28,12 @@ import numpy as np
 
 from ..physics import jkr
 from ..physics.results import ImpactOutcomes, ImpactResult
+from ..physics.validation import InputError
 from ..simulation.impact import simulate_impacts
 from . import columns, figures, painter, report, sweep
 from .columns import UNITS
 from .failures import Failures, Stopped, succeeded, successes, summary_lines
+from .oblique_run import ObliqueRun, run_oblique
 from .output import OutputFolder
 from .painter import Painter
 from .progress import ImpactBar, simulate_in_steps, steps
@@ -151,21 +153,32 @@ def run_scene(
     progress: bool = True,
     client: Client | None = None,
     painters: Sequence[Painter] = (),
-) -> SceneRun | sweep.SweepRun:
+) -> SceneRun | sweep.SweepRun | ObliqueRun:
     """Compute the scene's requests; write results (and figures) to ``out_dir`` if given, replacing
     an earlier run there as a whole (:mod:`dynamics.app.output`). An unusable ``out_dir`` is refused
-    before any work. A scene of many impacts is streamed (:mod:`dynamics.app.sweep`: a
-    :class:`~dynamics.app.sweep.SweepRun`); ``client`` (a ``dask.distributed.Client``) runs the
-    integration on its cluster. ``painters``: :class:`~dynamics.app.painter.Painter` processes
-    started earlier (the CLI starts them before it loads the scene), which draw the figures if the
-    run writes them; they are closed when the run ends, used or not. Without any, a run that writes
-    figures starts its own (:func:`dynamics.app.painter.start`)."""
+    before any work. An oblique scene runs its impacts (:mod:`dynamics.app.oblique_run`: an
+    :class:`~dynamics.app.oblique_run.ObliqueRun`; on this machine only). A scene of many
+    impacts is streamed (:mod:`dynamics.app.sweep`: a :class:`~dynamics.app.sweep.SweepRun`);
+    ``client`` (a ``dask.distributed.Client``) runs the integration on its cluster.
+    ``painters``: :class:`~dynamics.app.painter.Painter` processes started earlier (the CLI starts
+    them before it loads the scene), which draw the figures if the run writes them; they are
+    closed when the run ends, used or not. Without any, a run that writes figures starts its own
+    (:func:`dynamics.app.painter.start`)."""
     folder: OutputFolder | None = None
     try:
+        if scene.oblique is not None and client is not None:
+            raise InputError(
+                "--scheduler: an oblique scene runs on this machine (its impacts are not sent "
+                "to a Dask cluster yet); leave the scheduler out"
+            )
         if sweep.streamed(scene):  # draws its figures itself, at the end: not needed
             painter.close_all(painters)
             return sweep.run_sweep(scene, out_dir, progress=progress, client=client)
         folder = OutputFolder(out_dir) if out_dir is not None else None
+        if scene.oblique is not None:  # (never streamed: dynamics.app.scene.OBLIQUE_LIMIT)
+            painter.close_all(painters)  # its figures are drawn in this process
+            painters = ()
+            return run_oblique(scene, folder, progress)
         if folder is None or not scene.wants("figures"):
             painter.close_all(painters)  # not needed: ended now, not after the run
             painters = ()

@@ -20,18 +20,34 @@ from typing import Any, TypedDict
 import numpy as np
 
 from ..numerics import settings
+from ..physics import contact as submodels
 from ..physics import hamaker, jkr
 from ..physics import materials as library
 from ..physics import validation as check
 from ..physics.bodies import Material, Pair, Sphere, Wall
+from ..physics.contact.submodel import Kind
 from ..physics.damping import MODELS, Damping
+from ..physics.oblique_impact import CHANNELS, Friction, channels
+from ..physics.oblique_impact import rolling as rolling_model
+from ..physics.oblique_impact import tangential as tangential_model
+from ..physics.oblique_impact import twisting as twisting_model
 from .figures import DPI, DPI_RANGE, FORMATS
 from .speeds import Speeds
 
 #: What a scene can ask for, cheapest first (docs/scenes.md says what each one costs).
 REQUESTS = ("outcomes", "verification", "trajectories", "figures")
 
-_TOP_KEYS = {"name", "materials", "body1", "body2", "contact", "impact", "solver", "output"}
+_TOP_KEYS = {
+    "name",
+    "materials",
+    "body1",
+    "body2",
+    "contact",
+    "impact",
+    "oblique",
+    "solver",
+    "output",
+}
 _KEYS = {
     "body1": {"radius", "material", "mass", "wall"},
     "body2": {"radius", "material", "mass", "wall"},
@@ -48,6 +64,7 @@ _KEYS = {
     "impact": {"velocity", "v_over_v_stick", "gap"},
     "solver": {"method", "rtol", "atol", "max_steps"},
     "output": {"requests", "samples", "chunk", "table", "formats", "dpi"},
+    "oblique": {"angles", "tangential_speeds", "spin", "twist", *CHANNELS},
 }
 _RANGE_KEYS = {"start", "stop", "num", "spacing"}
 
@@ -83,6 +100,8 @@ class Scene:
     #: [dots per inch] (PNG; the vector formats keep it for any raster part).
     formats: tuple[str, ...] = ("png",)
     dpi: int = DPI
+    #: The [oblique] table: the scene's impacts are oblique ones (docs/scenes.md, Oblique impacts).
+    oblique: Oblique | None = None
 
     def wants(self, request: str) -> bool:
         return request in self.requests
@@ -91,6 +110,50 @@ class Scene:
     def velocities(self) -> np.ndarray:
         """Every impact speed [m/s] as one array (a streamed sweep takes them a chunk at a time)."""
         return self.speeds.array()
+
+
+#: An oblique scene runs at most this many impacts: it is not streamed (dynamics.app.sweep's
+#: STREAM_ABOVE, which a test holds it to); its chunks have no store yet.
+OBLIQUE_LIMIT = 10_000
+#: The requests an oblique scene takes: its integration ("verification": the table and the energy
+#: budget of every impact) and its figures; it has no closed form and no trajectories yet.
+OBLIQUE_REQUESTS = ("verification", "figures")
+
+
+@dataclass(frozen=True, eq=False)
+class Oblique:
+    """An oblique scene's impacts beside its [impact] speeds (docs/scenes.md, Oblique impacts):
+    ``angles`` [degrees] with the speeds as impact speeds, or ``tangential_speeds`` u_t [m/s] with
+    the speeds as normal speeds v_n (exactly one is given); the spins ``spin`` (about e_z) and
+    ``twist`` (about e_n) of body 1 and 2 [rad/s]; and the frictional models (None: none)."""
+
+    angles: np.ndarray | None
+    tangential_speeds: np.ndarray | None
+    spin: tuple[float, float] = (0.0, 0.0)
+    twist: tuple[float, float] = (0.0, 0.0)
+    tangential: Friction | None = None
+    rolling: Friction | None = None
+    twisting: Friction | None = None
+
+    @property
+    def count(self) -> int:
+        """Impacts a speed: the angles or the tangential speeds."""
+        given = self.angles if self.angles is not None else self.tangential_speeds
+        assert given is not None
+        return given.size
+
+    def impacts(self, speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(v_impact [m/s], angle [deg]) of every impact: every speed with every angle (or
+        tangential speed), speed-major (impact i: speed i // count with angle i % count). A
+        tangential speed u_t at the normal speed v_n is the impact speed hypot(v_n, u_t) at the
+        angle atan2(u_t, v_n)."""
+        n = self.count
+        v = np.repeat(np.asarray(speeds, dtype=float), n)
+        if self.angles is not None:
+            return v, np.tile(self.angles, speeds.size)
+        assert self.tangential_speeds is not None
+        u_t = np.tile(self.tangential_speeds, speeds.size)
+        return np.hypot(v, u_t), np.degrees(np.arctan2(u_t, v))
 
 
 def default_scene_text() -> str:
@@ -291,7 +354,9 @@ def _build(data: dict, where: _Locator, source: str) -> Scene:
     speeds = _velocities(data.get("impact", {}), pair, separation, where)
     impact = data.get("impact", {})
     solver = _solver(data.get("solver", {}), where)
-    requests = data.get("output", {}).get("requests", ["outcomes", "verification"])
+    oblique = _oblique(data, pair, speeds, where) if "oblique" in data else None
+    default_requests = ["verification"] if oblique is not None else ["outcomes", "verification"]
+    requests = data.get("output", {}).get("requests", default_requests)
     if not isinstance(requests, list) or not requests or any(r not in REQUESTS for r in requests):
         unknown = _first_not_in(requests, REQUESTS)
         raise where.error(
@@ -300,6 +365,8 @@ def _build(data: dict, where: _Locator, source: str) -> Scene:
             f"{requests!r} is not valid{_did_you_mean(unknown, REQUESTS)}; give a non-empty list "
             f"of {', '.join(map(repr, REQUESTS))}",
         )
+    if oblique is not None:
+        _oblique_output(requests, data.get("output", {}), where)
     name = data.get("name", Path(source).stem)
     if not isinstance(name, str):
         raise where.error("", "name", "must be a string")
@@ -314,6 +381,7 @@ def _build(data: dict, where: _Locator, source: str) -> Scene:
         source=source,
         damping=_damping(contact, where),
         **_output_sizes(data.get("output", {}), where),
+        oblique=oblique,
     )
 
 
@@ -541,6 +609,156 @@ def _velocities(impact: dict, pair: Pair, separation: str, where: _Locator) -> S
             return Speeds(listed=speeds.listed * v_stick)
         speeds = replace(speeds, factor=v_stick)
     return speeds
+
+
+def _oblique(data: dict, pair: Pair, speeds: Speeds, where: _Locator) -> Oblique:
+    """The [oblique] table, every value checked (and every impact it makes) before any work."""
+    table, impact = data["oblique"], data.get("impact", {})
+    if isinstance(pair.body1, Wall):
+        raise where.error(
+            "body1",
+            "wall",
+            "an oblique scene takes the wall as body2: body 1 is the sphere whose spin is "
+            "spin[0] (docs/oblique.md)",
+        )
+    given = [key for key in ("angles", "tangential_speeds") if key in table]
+    if len(given) != 1:
+        raise where.at(
+            [where.line("oblique", key) for key in given] or [where.line("oblique", None)],
+            "oblique: give exactly one of angles [degrees, in [0, 90)] and tangential_speeds "
+            f"[m/s, >= 0]: {_given(given)}",
+        )
+    key = given[0]
+    bounds: dict[str, Any] = {"low": 0.0, "low_open": False}
+    if key == "angles":
+        bounds |= {"high": 90.0, "high_open": True}
+    values = _flat_reals("oblique", key, table[key], where, bounds)
+    spin, twist = (_two_spins(table, name, pair, where) for name in ("spin", "twist"))
+    models = {kind: _friction(table.get(kind), kind, where) for kind in CHANNELS}
+    try:  # the combination (Marshall's twisting takes the tangential model's coefficients)
+        channels(pair, *models.values())
+    except check.InputError as exc:
+        raise where.error("oblique", "twisting", f"oblique.{exc}", named=True) from None
+    speed_key = "velocity" if "velocity" in impact else "v_over_v_stick"
+    lines = [where.line("impact", speed_key), where.line("oblique", key)]
+    count = speeds.size * values.size
+    if count > OBLIQUE_LIMIT:
+        raise where.at(
+            lines,
+            f"oblique scenes of more than {OBLIQUE_LIMIT} impacts are not streamed yet: "
+            f"{speeds.size} speeds x {values.size} {key.replace('_', ' ')} = {count} impacts; "
+            "split the scene into scenes of at most that many",
+        )
+    if where.real("impact", "gap", impact.get("gap", 0.0), low=0.0, low_open=False) != 0.0:
+        raise where.error(
+            "impact", "gap", "an oblique impact starts at contact; give gap = 0 or leave it out"
+        )
+    oblique = Oblique(
+        angles=values if key == "angles" else None,
+        tangential_speeds=values if key == "tangential_speeds" else None,
+        spin=spin,
+        twist=twist,
+        **models,
+    )
+    normal = speeds.array()
+    _, angle = oblique.impacts(normal)
+    if not np.all(angle < 90.0):  # a tangential speed 1e16 times the normal one rounds to 90°
+        i = int(np.argmax(angle >= 90.0))
+        raise where.at(
+            lines,
+            f"oblique.tangential_speeds[{i % values.size}] = {values[i % values.size]:g} m/s at "
+            f"the normal speed {normal[i // values.size]:g} m/s makes the impact angle 90 "
+            "degrees; valid range: an angle in [0, 90)",
+        )
+    return oblique
+
+
+def _flat_reals(table: str, key: str, value: Any, where: _Locator, bounds: dict) -> np.ndarray:
+    """A number or a flat list of numbers at ``table.key``, each inside ``bounds``."""
+    try:
+        values = np.atleast_1d(check.real_array(f"{table}.{key}", value, **bounds))
+    except check.InputError as exc:
+        raise where.error(table, key, str(exc), named=True) from None
+    if values.ndim != 1:
+        raise where.error(
+            table, key, f"must be a number or a flat list of numbers, got shape {values.shape}"
+        )
+    return values
+
+
+def _two_spins(table: dict, name: str, pair: Pair, where: _Locator) -> tuple[float, float]:
+    """oblique.spin or oblique.twist: two finite values [rad/s], body 1's and body 2's (a
+    wall's 0)."""
+    value = table.get(name, [0.0, 0.0])
+    if not isinstance(value, list) or len(value) != 2:
+        raise where.error(
+            "oblique",
+            name,
+            f"oblique.{name} = {value!r} is not valid; give two values [rad/s], body 1's and "
+            "body 2's",
+            named=True,
+        )
+    try:
+        one, two = (check.real(f"oblique.{name}[{i}]", x) for i, x in enumerate(value))
+    except check.InputError as exc:
+        raise where.error("oblique", name, str(exc), named=True) from None
+    if isinstance(pair.body2, Wall) and two != 0.0:
+        raise where.error(
+            "oblique",
+            name,
+            f"oblique.{name}[1] = {two:g} rad/s is not valid: body 2 is a wall, which does not "
+            "spin; valid range: 0",
+            named=True,
+        )
+    return one, two
+
+
+#: The builders of oblique.tangential, .rolling and .twisting, and their models where the table
+#: names none (the builders' own defaults).
+_FRICTION = {"tangential": tangential_model, "rolling": rolling_model, "twisting": twisting_model}
+_DEFAULT_MODELS = {"tangential": "mindlin", "rolling": "sds", "twisting": "marshall"}
+
+
+def _friction(sub: object, kind: Kind, where: _Locator) -> Friction | None:
+    """oblique.KIND: ``model`` (a registry name; default :data:`_DEFAULT_MODELS`) and its
+    coefficients by LAMMPS's names; None where the table is not given."""
+    if sub is None:
+        return None
+    table = f"oblique.{kind}"
+    if not isinstance(sub, dict):
+        raise where.error(
+            "oblique", kind, "must be a table: model = ... and its coefficients (LAMMPS's names)"
+        )
+    model = sub.get("model", _DEFAULT_MODELS[kind])
+    try:
+        entry = submodels.lookup(kind, model, field=f"{table}.model", normal=submodels.JKR)
+    except check.InputError as exc:
+        hint = _did_you_mean(model, submodels.names(kind))
+        raise where.error(table, "model", f"{exc}{hint}", named=True) from None
+    _reject_unknown(sub, {"model", *(p.name for p in entry.parameters)}, table, where)
+    coefficients = {k: v for k, v in sub.items() if k != "model"}
+    try:
+        return _FRICTION[kind](model, **coefficients)
+    except check.InputError as exc:
+        text = f"oblique.{exc}"
+        if str(exc).startswith(f"{kind} model"):
+            raise where.error(table, "model", text, named=True) from None
+        raise where.located(text) from None
+
+
+def _oblique_output(requests: list, output: dict, where: _Locator) -> None:
+    """An oblique scene integrates its impacts: it takes "verification" and "figures" only, and
+    is not streamed."""
+    wrong = _first_not_in(requests, OBLIQUE_REQUESTS)
+    if wrong is not None:
+        raise where.error(
+            "output",
+            "requests",
+            f"{wrong!r} is not available for an oblique scene (it has no closed form and no "
+            f"trajectories yet); give a non-empty list of {', '.join(map(repr, OBLIQUE_REQUESTS))}",
+        )
+    if "chunk" in output:
+        raise where.error("output", "chunk", "an oblique scene is not streamed yet: leave it out")
 
 
 def _given(keys: Sequence[str]) -> str:
