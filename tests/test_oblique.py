@@ -201,3 +201,44 @@ def test_agrees_with_the_independent_scipy_reference(model, stiffness):
         assert abs(ours.e_t - ref.e_t) <= 1e-9
         assert abs(ours.contact_time / ref.contact_time - 1.0) <= 1e-9
         assert abs(ours.W_friction - ref.W_friction) <= 1e-9 * ref.KE_in
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", ["velocity", "viscoelastic"])
+def test_damped_oblique_impacts_close_their_budget(model):
+    """Normal damping, and the tangential damping x_γ,t·η_n that follows it: every channel's work
+    and the normal damping's are integrated, and the budget still closes to 1e-9 of max(KE_in,
+    Ws); the damping dissipates (W_damping > 0) and e_n falls below the elastic impact's."""
+    pair = Pair(Sphere(5e-6, SILICA), Sphere(8e-6, SILICA), gamma=0.03)
+    c = dynamics.jkr_constants(pair)
+    eta = {"velocity": 2e-6, "viscoelastic": 2e3}[model]
+    damping = dynamics.Damping(model, eta)
+    speeds = np.array([5.0, 20.0]) * c.v_stick
+    options = dict(
+        spin=(3e4, -2e4), tangential=tangential("mindlin", mu_s=MU, x_gamma_t=0.5), damping=damping
+    )
+    results = simulate_oblique_impacts(pair, speeds, [20.0, 45.0], **options)
+    elastic = dynamics.simulate_impacts(pair, speeds * np.cos(np.radians([20.0, 45.0])))
+    for r, e_elastic in zip(results, elastic.e_n):
+        assert abs(r.energy_residual) <= 1e-9 * max(r.KE_in, c.Ws)
+        assert r.W_damping > 0.0 and r.e_n < e_elastic
+        assert r.transitions
+
+
+@pytest.mark.slow
+def test_the_pull_off_rule_agrees_with_the_reference():
+    """With LAMMPS's separation rule (Fn = −Fc) the contact ends earlier; both integrators agree."""
+    pair = Pair(Sphere(5e-6, SILICA), Sphere(8e-6, SILICA), gamma=0.03)
+    v = 2.0 * dynamics.jkr_constants(pair).v_stick
+    ours = simulate_oblique_impact(
+        pair, v, 30.0, spin=(3e4, -2e4), tangential=tangential(mu_s=MU), separation="pull_off"
+    )
+    ref = reference_oblique_impact(
+        pair, v, 30.0, spin=(3e4, -2e4), tangential=("mindlin", dict(mu=MU)), separation="pull_off"
+    )
+    assert abs(ours.e_n - ref.e_n) <= 1e-9 and abs(ours.e_t - ref.e_t) <= 1e-9
+    assert abs(ours.contact_time / ref.contact_time - 1.0) <= 1e-9
+    alpha_s = simulate_oblique_impact(
+        pair, v, 30.0, spin=(3e4, -2e4), tangential=tangential(mu_s=MU)
+    )
+    assert ours.contact_time < alpha_s.contact_time
