@@ -28,8 +28,11 @@ class Status(enum.IntEnum):
     #: :data:`dynamics.physics.scaling.NORMAL` (the test of
     #: :func:`dynamics.physics.scaling.representable`): its numbers cannot be trusted.
     not_representable = 4
-    #: The integrated first integral drifted by more than the limit of the impact's energy (checked
-    #: beside the program, :data:`dynamics.simulation.impact.ENERGY_ERROR_LIMIT`).
+    #: The energy budget does not close: a residual past the error the impact's steps admit (at
+    #: most :data:`dynamics.simulation.impact.ENERGY_ERROR_LIMIT` of its energy), e_n > 1 or off the
+    #: elastic closed form past it, or a separation below v_s (checked beside the program:
+    #: :func:`dynamics.simulation.impact.energy_budget`; for oblique impacts
+    #: :data:`dynamics.simulation.oblique.BUDGET_FACTOR`).
     energy_not_conserved = 5
 
 
