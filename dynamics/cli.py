@@ -214,6 +214,22 @@ def _parser() -> argparse.ArgumentParser:
     lmp.add_argument(
         "--dt", type=float, default=None, help="LAMMPS time step [s] (default: contact time / 100)"
     )
+    lmp.add_argument(
+        "--angle",
+        type=float,
+        action="append",
+        default=None,
+        help="an oblique impact at this angle [deg] (repeat for more): the line's tangential, "
+        "rolling and twisting models beside ours at t_c/100, /200, /400 (docs/oblique.md)",
+    )
+    lmp.add_argument(
+        "--spin",
+        type=float,
+        nargs=2,
+        default=(0.0, 0.0),
+        metavar=("W1", "W2"),
+        help="with --angle: the spins about the axis normal to the plane of impact [rad/s]",
+    )
     fmu = sub.add_parser("fmu", help="the co-simulation FMU").add_subparsers(
         dest="fmu_command", required=True
     )
@@ -354,6 +370,8 @@ def _lammps(args: argparse.Namespace) -> int:
     from .peers.lammps_check import run_check, write
     from .physics.validation import InputError
 
+    if args.angle:
+        return _lammps_oblique(args)
     folder = None
     try:
         style = Style(**_figure_style(args))
@@ -376,6 +394,46 @@ def _lammps(args: argparse.Namespace) -> int:
             folder.discard()
     print(json.dumps(result.as_dict(), indent=1) if args.json else result.text())
     if files and not args.json:
+        print("\nWrote: " + ", ".join(files))
+    return 0
+
+
+def _lammps_oblique(args: argparse.Namespace) -> int:
+    """``jkr-impact lammps LINE --angle A ...``: the oblique check printed, and with ``--out`` its
+    table written there as ``lammps_oblique.txt`` (the folder replaced as a whole)."""
+    from .app.output import OutputFolder
+    from .peers.lammps_oblique import run_line
+    from .physics.validation import InputError
+
+    folder = None
+    try:
+        for name, value in (("--dt", args.dt), ("--json", args.json or None)):
+            if value is not None:
+                raise InputError(
+                    f"{name} is not taken with --angle (the oblique check's steps are t_c/100, "
+                    "/200, /400; its table is text)"
+                )
+        folder = OutputFolder(args.out) if args.out else None
+        text, _ = run_line(
+            args.pair_coeff, args.radius, args.density, args.speed, args.angle, tuple(args.spin)
+        )
+        files = []
+        if folder is not None and folder.staging is not None:
+            (folder.staging / "lammps_oblique.txt").write_text(text + "\n", encoding="utf-8")
+            files = [str(folder.path / "lammps_oblique.txt")]
+            folder.commit()
+    except InputError as exc:
+        print(f"jkr-impact: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        if folder is None or folder.staging is None:
+            raise
+        raise KeyboardInterrupt(f"nothing was written; {folder.given} is as it was") from None
+    finally:
+        if folder is not None:
+            folder.discard()
+    print(text)
+    if files:
         print("\nWrote: " + ", ".join(files))
     return 0
 

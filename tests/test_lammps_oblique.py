@@ -168,3 +168,22 @@ def test_steel_material_is_mixed_by_lammps_as_ours():
     run = lo.lammps_oblique(pair, approach, t_c / 2000, lo.coefficient_lines(pair, models))
     assert run.e_n == pytest.approx(float(jkr.restitution(pair, approach.v, "pull_off")), abs=2e-3)
     assert run.spins["spin1"] == 0.0 and run.rotation == 0.0  # head on: nothing tangential
+
+
+def test_the_command_line_refuses_what_the_oblique_check_cannot_take_before_any_work(capsys):
+    """`jkr-impact lammps LINE --angle A`: damping, a tangential model this project does not
+    integrate, a missing tangential model and an angle out of range are errors (exit 2) before
+    LAMMPS or a program starts."""
+    from dynamics import cli
+
+    base = "pair_coeff * * jkr 7.2e10 0 0.17 0.03 damping velocity"
+    cases = [
+        (base.replace(" 0 0.17", " 5 0.17") + " tangential mindlin NULL 0 0.3", "30", "eta_n = 5"),
+        (base + " tangential linear_nohistory 0 0.3", "30", "integrates"),
+        (base, "30", "needs a tangential model"),
+        (base + " tangential mindlin NULL 0 0.3", "90", "angle = 90"),
+    ]
+    for line, angle, named in cases:
+        argv = ["lammps", line, "--radius", "5e-6", "--density", "2200", "--angle", angle]
+        assert cli.main(argv) == 2
+        assert named in capsys.readouterr().err

@@ -40,7 +40,7 @@ import numpy as np
 
 from ..physics import jkr
 from ..physics import validation as check
-from ..physics.bodies import Material, Pair, Sphere
+from ..physics.bodies import Pair
 from ..physics.results import ImpactResult
 from ..simulation.impact import simulate_impact
 from . import lammps_reference
@@ -322,7 +322,7 @@ def run_check(
     before LAMMPS starts."""
     coeff = parse(line)
     radius, density = check.real("radius", radius, low=0.0), check.real("density", density, low=0.0)
-    pair = _pair(coeff, radius, density)
+    pair = coeff.pair(radius, density)
     if v_impact is None:
         v = 3.0 * float(jkr.sticking_velocity(pair, "pull_off"))
         if v == 0.0:
@@ -343,12 +343,6 @@ def run_check(
     dt = t_c / 100.0 if dt is None else dt
     rows = [_lammps_row(pair, v, dt / k, t_c, [coeff.lammps_line()]) for k in REFINEMENTS]
     return LammpsCheck(coeff, pair, v, exact, rows)
-
-
-def _pair(coeff: JKRCoefficients, radius: float, density: float) -> Pair:
-    """Two equal spheres of the line's material (pair_coeff * * gives both types the same)."""
-    sphere = Sphere(radius, Material(E=coeff.E, nu=coeff.nu, rho=density))
-    return Pair(sphere, sphere, gamma=coeff.cohesion)
 
 
 def _lammps_row(pair: Pair, v: float, dt: float, t_c: float, lines: list[str]) -> StepRow:

@@ -26,6 +26,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from ..physics import contact
+from ..physics.bodies import Material, Pair, Sphere
 from ..physics.damping import Damping
 from ..physics.validation import InputError
 
@@ -56,6 +57,11 @@ class JKRCoefficients:
     cohesion: float  # LAMMPS's cohesion = the seed's surface energy gamma [J/m²] (w = 2 gamma)
     damping: Damping
     inactive: tuple[str, ...] = field(default=())  # the tangential/rolling/twisting words given
+
+    def pair(self, radius: float, density: float) -> Pair:
+        """Two equal spheres of the line's material (pair_coeff * * gives both types the same)."""
+        sphere = Sphere(radius, Material(E=self.E, nu=self.nu, rho=density))
+        return Pair(sphere, sphere, gamma=self.cohesion)
 
     def lammps_line(self) -> str:
         """The line for a run of two atom types, as the user wrote it but for all types (``* *``)

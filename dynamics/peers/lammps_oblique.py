@@ -51,10 +51,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..physics import contact, jkr
 from ..physics import validation as check
 from ..physics.bodies import Pair, Sphere
+from ..physics.contact.friction import FrictionModel
 from ..physics.oblique_impact import SOLID_SPHERE, Approach, Friction
 from . import lammps_reference
+from .lammps_coeff import parse
 
 #: The time steps run: t_c/N and these fractions of it.
 REFINEMENTS = (1, 2, 4)
@@ -634,3 +637,72 @@ def twisting_torque(pair: Pair, models: Models, overlap: float, twist_rate: floa
     x = np.array(lmp.gather_atoms("x", 1, 3), dtype=float).reshape(2, 3)
     delta = R1 + R2 - float(np.linalg.norm(x[1] - x[0]))
     return float(torque[0, 0]), float(jkr.contact_radius(pair, delta))
+
+
+def models_of(words: Sequence[str]) -> Models:
+    """Our :class:`Models` from a pair_coeff line's tangential, rolling and twisting words (as
+    :func:`dynamics.peers.lammps_coeff.parse` keeps them, coefficients in LAMMPS's order; a NULL
+    k_t is our 8G*, written out for LAMMPS: :func:`model_words`). InputError for a model this
+    project holds but does not integrate, or for none given."""
+    given: dict[str, Friction] = {}
+    for text in words:
+        kind, name, *numbers = text.split()
+        entry = contact.lookup(kind, name)
+        if not isinstance(entry, FrictionModel):
+            raise check.InputError(
+                f"{kind} {name}: an oblique check needs a model this project integrates; "
+                f"{kind} models: "
+                + ", ".join(
+                    n
+                    for n in contact.names(entry.kind)
+                    if isinstance(contact.lookup(entry.kind, n), FrictionModel)
+                )
+            )
+        coefficients = {
+            p.name: float(x) for p, x in zip(entry.parameters, numbers) if x.upper() != "NULL"
+        }
+        given[kind] = Friction(kind, name, coefficients)
+    if "tangential" not in given:
+        raise check.InputError(
+            "an oblique check needs a tangential model in the line (e.g. tangential mindlin NULL 0 "
+            "0.3): LAMMPS requires one, and it is what an oblique impact is about"
+        )
+    label = " + ".join(f"{f.kind} {f.model}" for f in given.values())
+    return Models(label, given["tangential"], given.get("rolling"), given.get("twisting"))
+
+
+def run_line(
+    line: str,
+    radius: float,
+    density: float,
+    v_impact: float | None,
+    angles: Sequence[float],
+    spin: tuple[float, float] = (0.0, 0.0),
+) -> tuple[str, list[ImpactCheck]]:
+    """``jkr-impact lammps LINE --angle A ...``: the oblique impacts of two equal spheres
+    (``radius`` [m], ``density`` [kg/m³]) of the line's material at ``v_impact`` (default: 3 times
+    the elastic pull_off v_s) and ``angles`` [deg], with ``spin`` (ω1, ω2) [rad/s], checked as
+    :func:`check_impacts` does; the text table and the checks. The line's normal damping must be
+    zero (ours and LAMMPS's then both have no tangential damping either). Bad input is refused
+    before LAMMPS or a program starts."""
+    coeff = parse(line)
+    if coeff.eta_n != 0.0:
+        raise check.InputError(
+            f"eta_n = {coeff.eta_n:g}: the oblique check runs without normal damping; give "
+            "eta_n 0 (the head-on check, without --angle, takes damping)"
+        )
+    models = models_of(coeff.inactive)
+    radius, density = check.real("radius", radius, low=0.0), check.real("density", density, low=0.0)
+    pair = coeff.pair(radius, density)
+    if v_impact is None:
+        v = 3.0 * float(jkr.sticking_velocity(pair, "pull_off"))
+        if v == 0.0:
+            raise check.InputError(
+                "a Hertz pair (cohesion = 0) has no sticking velocity: give --speed"
+            )
+    else:
+        v = check.real("speed", v_impact, low=0.0)
+    for angle in angles:
+        Approach(v, angle, spin)  # (checks each angle and the spins before any work)
+    checks = check_impacts(pair, v, angles, models, spin=spin)
+    return table(checks), checks
