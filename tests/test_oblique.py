@@ -156,7 +156,8 @@ def _cases():
 )
 def test_agrees_with_the_independent_scipy_reference(model, stiffness):
     """The JAX integrator against dynamics.peers.oblique_reference (scipy's DOP853 with its own
-    events, in a regularised time, sharing no code with it) with every channel on: the same
+    events, in a regularised time, sharing no code with it; its line of centres held fixed, as
+    ours with line_of_centres="fixed") with every channel on: the same
     transitions at the same times (see below), and e_n, e_t, the contact time and the tangential
     work, each to 1e-9 (the work of KE_in)."""
     for pair, v, angle, spin, twist in _cases():
@@ -169,6 +170,7 @@ def test_agrees_with_the_independent_scipy_reference(model, stiffness):
             tangential=tangential(model, mu_s=MU, **stiffness),
             rolling=rolling(**ROLLING),
             twisting=twisting("marshall"),
+            line_of_centres="fixed",  # (the reference's model; a wall is the same either way)
         )
         ref = reference_oblique_impact(
             pair,
@@ -208,20 +210,24 @@ def test_agrees_with_the_independent_scipy_reference(model, stiffness):
 def test_damped_oblique_impacts_close_their_budget(model):
     """Normal damping, and the tangential damping x_γ,t·η_n that follows it: every channel's work
     and the normal damping's are integrated, and the budget still closes to 1e-9 of max(KE_in,
-    Ws); the damping dissipates (W_damping > 0) and e_n falls below the elastic impact's."""
+    Ws); the damping dissipates (W_damping > 0) and e_n falls below the elastic head-on impact's
+    at the normal speed (the line of centres held fixed: the normal motion is then that one's)."""
     pair = Pair(Sphere(5e-6, SILICA), Sphere(8e-6, SILICA), gamma=0.03)
     c = dynamics.jkr_constants(pair)
-    eta = {"velocity": 2e-6, "viscoelastic": 2e3}[model]
+    eta = {"velocity": 2e-6, "viscoelastic": 2.5e13}[model]  # η_n ≈ 2e-6 kg/s, ~4 % of critical
     damping = dynamics.Damping(model, eta)
     speeds = np.array([5.0, 20.0]) * c.v_stick
     options = dict(
-        spin=(3e4, -2e4), tangential=tangential("mindlin", mu_s=MU, x_gamma_t=0.5), damping=damping
+        spin=(3e4, -2e4),
+        tangential=tangential("mindlin", mu_s=MU, x_gamma_t=0.5),
+        damping=damping,
+        line_of_centres="fixed",  # (so that the normal motion is the head-on one, damped)
     )
     results = simulate_oblique_impacts(pair, speeds, [20.0, 45.0], **options)
     elastic = dynamics.simulate_impacts(pair, speeds * np.cos(np.radians([20.0, 45.0])))
     for r, e_elastic in zip(results, elastic.e_n):
         assert abs(r.energy_residual) <= 1e-9 * max(r.KE_in, c.Ws)
-        assert r.W_damping > 0.0 and r.e_n < e_elastic
+        assert r.W_damping > 1e-3 * r.KE_in and r.e_n < e_elastic - 1e-3
         assert r.transitions
 
 
@@ -231,7 +237,13 @@ def test_the_pull_off_rule_agrees_with_the_reference():
     pair = Pair(Sphere(5e-6, SILICA), Sphere(8e-6, SILICA), gamma=0.03)
     v = 2.0 * dynamics.jkr_constants(pair).v_stick
     ours = simulate_oblique_impact(
-        pair, v, 30.0, spin=(3e4, -2e4), tangential=tangential(mu_s=MU), separation="pull_off"
+        pair,
+        v,
+        30.0,
+        spin=(3e4, -2e4),
+        tangential=tangential(mu_s=MU),
+        separation="pull_off",
+        line_of_centres="fixed",
     )
     ref = reference_oblique_impact(
         pair, v, 30.0, spin=(3e4, -2e4), tangential=("mindlin", dict(mu=MU)), separation="pull_off"
@@ -242,3 +254,26 @@ def test_the_pull_off_rule_agrees_with_the_reference():
         pair, v, 30.0, spin=(3e4, -2e4), tangential=tangential(mu_s=MU)
     )
     assert ours.contact_time < alpha_s.contact_time
+
+
+@pytest.mark.slow
+def test_the_line_of_centres_turns_as_the_two_body_motion_says():
+    """Two Hertz spheres in gross sliding at grazing angles: with the line of centres turning (the
+    default) the kinetic energy after is the exact planar two-body motion's
+    (dynamics.peers.lammps_oblique.sliding_reference, scipy's DOP853 on the centres' positions,
+    which LAMMPS matches to 6 digits), and held fixed it is the fixed-normal model's; the two
+    differ by 2e-3–3.5e-3 of KE_in, the frictional loss by up to 17 %."""
+    from dynamics.peers.lammps_oblique import sliding_reference
+
+    hertz = Pair(Sphere(5e-6, SILICA), Sphere(5e-6, SILICA), gamma=0.0)
+    for angle in (85.0, 89.0):
+        ratios = {}
+        for mode in ("turning", "fixed"):
+            r = simulate_oblique_impact(
+                hertz, 1.0, angle, tangential=tangential(mu_s=MU), line_of_centres=mode
+            )
+            exact = sliding_reference(hertz, 1.0, angle, MU, fixed_normal=mode == "fixed")
+            assert r.KE_out / r.KE_in == pytest.approx(exact, rel=1e-10)
+            assert abs(r.energy_residual) <= 1e-9 * r.KE_in
+            ratios[mode] = r.KE_out / r.KE_in
+        assert ratios["turning"] - ratios["fixed"] > 2e-3

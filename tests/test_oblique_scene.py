@@ -289,6 +289,7 @@ def _result(status: str = "ok", stuck: bool = False, e_t: float = 0.5) -> Obliqu
         impulse_ratio=0.1,
         stuck=stuck,
         contact_time=1e-8,
+        turn=0.01,
         velocities=dict(u1=0.3, u2=0.0, spin1=-2e4, spin2=0.0, twist1=0.0, twist2=0.0),
         KE_in=1e-12,
         KE_out=8e-13,

@@ -92,7 +92,13 @@ def _canary(kind: Kind) -> np.ndarray:
         return row
     velocities, mobility, prefactors = CANARY_OBLIQUE
     active = np.array([ch.active for ch in kind.model.channels], float)[:, None]
-    return np.concatenate([row, velocities, mobility.ravel(), (prefactors * active).ravel()])
+    geometry = (
+        0.5,
+        1.0 / (2.0 * CANARY[0]),
+    )  # u_t⁰ [m/s], 1/(R1 + R2) for two spheres of R* = 2.5 µm
+    return np.concatenate(
+        [row, velocities, mobility.ravel(), (prefactors * active).ravel(), geometry]
+    )
 
 
 class Program(NamedTuple):

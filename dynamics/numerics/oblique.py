@@ -50,7 +50,10 @@ from .integrator import MAX_STEP, NORMAL, SETTLED, _locate, _System
 from .oblique_model import CHANNELS, MAX_SEGMENTS, OUTPUTS, Channel, Model
 
 #: Components of the state: the normal four, then (J̃, ξ̃, W̃) per channel.
-SIZE = 4 + 3 * len(CHANNELS)
+SIZE = 4 + 3 * len(CHANNELS) + 2
+#: The last two components: the centres' tangential speed gained from the turning line of centres,
+#: G̃ (u_t = u_t⁰ + J_t/m* + G, scaled by V_t), and the angle φ the line of centres turned [rad].
+GAIN, TURN = SIZE - 2, SIZE - 1
 #: A located crossing within this fraction of the step bound of a segment's start is the surface
 #: the segment started on (a freshly switched channel), not an event.
 _AT_START = 1e-12
@@ -61,7 +64,9 @@ _NULL_SEGMENTS = 8
 
 class Coefficients(NamedTuple):
     """Per-impact arrays of the channels (each of shape (3,), the mobility (3, 3)): k₀, d₀, g₀, m₀
-    of :class:`Channel`, the initial velocities w̃⁰, the mobility M̃ and ε = (V_t/V)²."""
+    of :class:`Channel`, the initial velocities w̃⁰, the mobility M̃ and ε = (V_t/V)²; the centres'
+    initial tangential speed ũ⁰ = u_t⁰/V_t and λ = α0/(R1 + R2) (zero: the line of centres fixed,
+    as for a wall)."""
 
     k0: jax.Array
     d0: jax.Array
@@ -70,6 +75,8 @@ class Coefficients(NamedTuple):
     w0: jax.Array
     mobility: jax.Array
     eps: jax.Array
+    u0: jax.Array
+    lam: jax.Array
 
 
 class ObliqueSolution(NamedTuple):
@@ -86,14 +93,35 @@ class ObliqueSolution(NamedTuple):
     first_modes: jax.Array  # each channel's mode when contact formed
 
 
-def _parts(y, args, channels: tuple[Channel, ...], damping: models.DampingModel):
-    """What every channel's force needs at state y: (slope, F̃, c̃, w̃, [(k̂, η̂, L̂) per channel])."""
+class _Parts(NamedTuple):
+    """What the vector field and the residuals need at a state: dα̃/ds, F̃, the damping rate c̃,
+    the channels' velocities w̃ and kernels (k̂, η̂, L̂), v, s, the modes, the centres' tangential
+    speed ũ and the turning line of centres' factor α0/d (zero where it is held fixed)."""
+
+    slope: jax.Array
+    force: jax.Array
+    rate: jax.Array
+    w: jax.Array
+    kernels: list
+    v: jax.Array
+    s: jax.Array
+    modes: jax.Array
+    u: jax.Array
+    curvature: jax.Array
+
+
+def _parts(y, args, channels: tuple[Channel, ...], damping: models.DampingModel) -> _Parts:
+    """The :class:`_Parts` of state y."""
     kappa, beta, coef, modes = args
     s, v = y[0], y[1]
     slope = NORMAL.approach_slope(s, kappa)
     force = NORMAL.force(s, kappa)
     rate = damping.rate(s, beta) if damping.dissipative else jnp.zeros_like(s)
-    w = coef.w0 + coef.mobility @ y[4::3]
+    gain = y[GAIN]
+    w = coef.w0 + coef.mobility @ y[4:13:3] + jnp.array([1.0, 0.0, 0.0]) * gain
+    u = coef.u0 + y[4] + gain
+    # α0/d with d = d0 − α: the line of centres turns at u_t/d (coef.lam = α0/d0; 0: held fixed)
+    curvature = coef.lam / (1.0 - coef.lam * NORMAL.approach(s, kappa))
     a = s * s  # ã = a/A
     fncrit = force + 6.0 * kappa * kappa  # F̃n + 2F̃c, F̃c = 3κ² (branch: pull-off)
     kernels = []
@@ -102,13 +130,13 @@ def _parts(y, args, channels: tuple[Channel, ...], damping: models.DampingModel)
         eta = coef.d0[c] * rate * a**ch.damping_power + coef.g0[c]
         limit = coef.m0[c] * a**ch.limit_power * fncrit
         kernels.append((k, eta, limit))
-    return slope, force, rate, w, kernels, v, s, modes
+    return _Parts(slope, force, rate, w, kernels, v, s, modes, u, curvature)
 
 
 def _stick_history_rate(c, ch: Channel, xi, parts):
     """dξ̃/dτ of channel c if it sticks with history ξ̃ = ``xi``: w̃·dt̃/dτ, plus Mindlin's
     rescaling while a decreases (ξ ∝ a, d ln a/dτ = 2v/s)."""
-    slope, _, _, w, _, v, s, _ = parts
+    slope, w, v, s = parts.slope, parts.w, parts.v, parts.s
     rate = w[c] * slope
     if ch.rescale:
         shrinking = (v < 0.0) & (s > 0.0)
@@ -122,9 +150,12 @@ def _field(tau, y, args, channels: tuple[Channel, ...], damping: models.DampingM
 
 def _field_of(y, parts, eps, channels: tuple[Channel, ...]):
     """The vector field at y from its :func:`_parts`."""
-    slope, force, rate, w, kernels, v, s, modes = parts
+    slope, force, rate, w, kernels, v, s, modes = parts[:8]
     drag = rate * v
-    out = [v, (-force - drag) * slope, slope, drag * v * slope]
+    # the turning line of centres: the centrifugal −u_t²/d on the approach, and u_t's own change
+    # +α̇·u_t/d (angular momentum about the contact), both zero where it is held fixed
+    spin_off = eps * parts.u * parts.u * parts.curvature
+    out = [v, (-force - drag - spin_off) * slope, slope, drag * v * slope]
     for c, ch in enumerate(channels):
         if not ch.active:
             out += [jnp.zeros_like(s)] * 3
@@ -134,6 +165,10 @@ def _field_of(y, parts, eps, channels: tuple[Channel, ...]):
         phi = jnp.where(stick, -(k * y[5 + 3 * c] + eta * w[c]), modes[c] * limit)
         dxi = jnp.where(stick, _stick_history_rate(c, ch, y[5 + 3 * c], parts), 0.0)
         out += [phi * slope, dxi, -eps * phi * w[c] * slope]
+    out += [
+        v * parts.u * parts.curvature * slope,
+        -jnp.sqrt(eps) * parts.u * parts.curvature * slope,
+    ]
     return jnp.stack(out)
 
 
@@ -145,8 +180,8 @@ def _norm(error):
 def _limit_history(c, y, parts):
     """ξ̃ of channel c on its limit for its slip mode σ: k̂·ξ̃ + η̂·w̃ = −σ·L̂ (zero where k̂ = 0,
     a Hertz contact's first instant)."""
-    _, _, _, w, kernels, _, _, modes = parts
-    k, eta, limit = kernels[c]
+    w, modes = parts.w, parts.modes
+    k, eta, limit = parts.kernels[c]
     safe = jnp.where(k > 0.0, k, 1.0)
     return jnp.where(k > 0.0, -(modes[c] * limit + eta * w[c]) / safe, 0.0)
 
@@ -497,7 +532,7 @@ def outcome(x, model: Model) -> dict:
         beta = model.damping.beta(eta_n, m, sc.A, sc.T)
     w0 = x[7:10]
     mobility = x[10:19].reshape(3, 3)
-    K, D, G, Mu = (x[19:31].reshape(3, 4)[:, i] for i in range(4))
+    K, D, G, Mu = (x[19:31].reshape(3, 4)[:, i] for i in range(4))  # (x[31], x[32]: see coef)
     speed = jnp.max(jnp.abs(w0))
     V_t = jnp.where(speed > 0.0, speed, sc.V)
     rho = sc.V / V_t
@@ -513,14 +548,19 @@ def outcome(x, model: Model) -> dict:
         w0=w0 / V_t,
         mobility=m * mobility,
         eps=1.0 / (rho * rho),
+        u0=x[31] / V_t,
+        lam=sc.alpha0 * x[32],
     )
     sol = contact(k, v0, NORMAL.point(model.settings.separation, k), coef, model, beta)
     values = program.normal_values(sol.normal, sc, v, m, gap, model.damping.dissipative)
-    J = sol.y_end[4::3]
+    J = sol.y_end[4:13:3]
+    gain = sol.y_end[GAIN]
     values.update(
         impulses=J * (m * V_t),
-        w_end=V_t * (coef.w0 + coef.mobility @ J),
-        channel_work=sol.y_end[6::3] * sc.energy,
+        w_end=V_t * (coef.w0 + coef.mobility @ J + jnp.array([1.0, 0.0, 0.0]) * gain),
+        channel_work=sol.y_end[6:13:3] * sc.energy,
+        tangential_gain=gain * V_t,
+        turn=sol.y_end[TURN],
         spring_energy=sol.spring * sc.energy,
         modes=sol.modes,
         stick_time=sol.stick_time * sc.T,

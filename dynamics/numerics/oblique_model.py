@@ -15,8 +15,10 @@ CHANNELS = ("tangential", "rolling", "twisting")
 #: One oblique impact: the head-on program's inputs (dynamics.numerics.program.INPUTS, v_impact
 #: the normal speed), the channels' initial relative velocities w⁰ [m/s], the mobility matrix M
 #: [1/kg] row by row, and per channel the SI prefactors K, D, G, Mu of k = K·a^p,
-#: η = D·η_n(a)·a^r + G, L = Mu·a^q·Fncrit (dynamics.physics.oblique_impact.channels).
-N_INPUTS = len(program.INPUTS) + 3 + 9 + 12
+#: η = D·η_n(a)·a^r + G, L = Mu·a^q·Fncrit (dynamics.physics.oblique_impact.channels), then the
+#: centres' initial tangential speed u_t⁰ [m/s] and 1/(R1 + R2) [1/m] (0: the line of centres
+#: held fixed, as for a wall).
+N_INPUTS = len(program.INPUTS) + 3 + 9 + 12 + 2
 #: Segments of one contact at most: two normal phases and every stick–slip transition. A contact
 #: that needs more ends with the status out_of_steps.
 MAX_SEGMENTS = 64
@@ -35,6 +37,8 @@ OUTPUTS: tuple[tuple[str, tuple[int, ...]], ...] = (
     ("transition_channel", (MAX_SEGMENTS,)),  # the channel's index; −1 where unused
     ("transition_mode", (MAX_SEGMENTS,)),  # the mode it switched to
     ("segments", ()),
+    ("tangential_gain", ()),  # the centres' tangential speed gained by the turning normal [m/s]
+    ("turn", ()),  # the angle the line of centres turned during contact [rad]
 )
 
 

@@ -168,23 +168,35 @@ def initial_velocities(pair: Pair, approach: Approach) -> np.ndarray:
     return np.array([slip, R * (w1 - w2), R * (t1 - t2)])
 
 
-def velocities_after(pair: Pair, approach: Approach, impulses: np.ndarray) -> dict[str, float]:
+def velocities_after(
+    pair: Pair, approach: Approach, impulses: np.ndarray, gain: float = 0.0
+) -> dict[str, float]:
     """The bodies' tangential velocities and spins after the channel impulses (J_t, J_r, J_w) [N s]
-    (docs/oblique.md): u1, u2 along e_t (u2 = 0 before, the frame of body 2), ω1, ω2, ϖ1, ϖ2."""
+    and the centres' tangential speed ``gain`` [m/s] that the turning line of centres gave them
+    (docs/oblique.md, Motion): u1, u2 along e_t at separation (u2 = 0 before, the frame of body 2;
+    the gain is shared as momentum conservation shares it), ω1, ω2, ϖ1, ϖ2."""
     (m1, I1, R1), (m2, I2, R2) = _inertia(pair)
     J_t, J_r, J_w = (float(x) for x in impulses)
     R = pair.R_eff
     wall = math.isinf(R2)
     w1, w2 = approach.spin
     t1, t2 = approach.twist
+    m = pair.m_eff
     return {
-        "u1": approach.tangential_speed + J_t / m1,
-        "u2": 0.0 if wall else -J_t / m2,
+        "u1": approach.tangential_speed + J_t / m1 + m / m1 * gain,
+        "u2": 0.0 if wall else -J_t / m2 - m / m2 * gain,
         "spin1": w1 + (R1 * J_t + R * J_r) / I1,
         "spin2": w2 if wall else w2 + (R2 * J_t - R * J_r) / I2,
         "twist1": t1 + R * J_w / I1,
         "twist2": t2 if wall else t2 - R * J_w / I2,
     }
+
+
+def inverse_distance(pair: Pair) -> float:
+    """1/(R1 + R2) [1/m]: the curvature of the line of centres' turn per unit tangential travel (0
+    for a sphere on a wall, whose normal does not turn)."""
+    (_, _, R1), (_, _, R2) = _inertia(pair)
+    return 0.0 if math.isinf(R2) else 1.0 / (R1 + R2)
 
 
 def kinetic_energy(pair: Pair, normal_speed: float, velocities: Mapping[str, float]) -> float:

@@ -38,6 +38,7 @@ from ..physics.oblique_impact import (
     Friction,
     channels,
     initial_velocities,
+    inverse_distance,
     kinetic_energy,
     mobility,
     velocities_after,
@@ -60,7 +61,9 @@ class ObliqueResult:
     Normal: ``e_n`` = v_n,out/v_n,in, ``stuck``, ``contact_time``. Tangential at the contact point:
     ``v_slip_in``, ``v_slip_out`` (v_s = u_t + R1·ω1 + R2·ω2) and ``e_t`` = −v_s,out/v_s,in (NaN
     without initial slip); ``rebound_angle``, the angle of the contact point's velocity after to
-    the normal; ``impulse_ratio`` J_t/J_n. After: ``velocities`` (u1, u2, spin1, spin2, twist1,
+    the normal at separation; ``impulse_ratio`` J_t/J_n; ``turn``, the angle [deg] the line of
+    centres turned during contact (0 where it is held fixed, and for a wall); every tangential
+    quantity after is along e_t at separation. After: ``velocities`` (u1, u2, spin1, spin2, twist1,
     twist2). Energy: ``KE_in`` = ``KE_out`` + ``W_branch`` + ``W_damping`` + ``W_friction`` +
     ``W_rolling`` + ``W_twisting`` + ``E_spring`` + ``energy_residual`` (each W what its channel
     dissipated; ``E_spring`` the spring energy left in the histories at separation). ``stick``: per
@@ -77,6 +80,7 @@ class ObliqueResult:
     impulse_ratio: float
     stuck: bool
     contact_time: float
+    turn: float
     velocities: dict[str, float]
     KE_in: float
     KE_out: float
@@ -100,7 +104,9 @@ class ObliqueResult:
         )
 
 
-def _rows(pair: Pair, approaches: Sequence[Approach], damping: Damping, parts) -> np.ndarray:
+def _rows(
+    pair: Pair, approaches: Sequence[Approach], damping: Damping, parts, turning: bool = True
+) -> np.ndarray:
     static, prefactors = parts
     m = mobility(pair)
     rows = np.empty((len(approaches), oblique_model.N_INPUTS))
@@ -117,6 +123,8 @@ def _rows(pair: Pair, approaches: Sequence[Approach], damping: Damping, parts) -
         rows[i, 7:10] = initial_velocities(pair, approach)
         rows[i, 10:19] = m.ravel()
         rows[i, 19:31] = prefactors.ravel()
+        rows[i, 31] = approach.tangential_speed
+        rows[i, 32] = inverse_distance(pair) if turning else 0.0
     return rows
 
 
@@ -132,6 +140,7 @@ def simulate_oblique_impacts(
     twisting: Friction | None = None,
     damping: Damping | None = None,
     separation: str = "alpha_s",
+    line_of_centres: str = "turning",
     solver: str = DEFAULT_SOLVER,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
@@ -141,8 +150,11 @@ def simulate_oblique_impacts(
     """Oblique impacts of ``pair`` at the speeds ``v_impact`` [m/s] and impact angles ``angle``
     [degrees, 0 ≤ angle < 90] (broadcast together), with the spins ``spin`` and ``twist`` [rad/s]
     and the frictional models ``tangential``, ``rolling``, ``twisting`` (:func:`dynamics.tangential`
-    …; None: none of that kind). Every input is checked before any work; with ``throw`` a failed
-    impact raises IntegrationError, else its result carries its status."""
+    …; None: none of that kind). ``line_of_centres``: "turning" (the two-body geometry: the normal
+    turns with the motion, as in LAMMPS) or "fixed" (held at its direction at touching, the
+    approximation of Maw, Barber & Fawcett 1976); a sphere on a wall is the same either way.
+    Every input is checked before any work; with ``throw`` a failed impact raises
+    IntegrationError, else its result carries its status."""
     if not isinstance(pair, Pair):
         raise check.InputError(f"pair = {pair!r} is not a Pair")
     v, theta = np.broadcast_arrays(
@@ -150,6 +162,7 @@ def simulate_oblique_impacts(
     )
     approaches = [Approach(float(a), float(b), tuple(spin), tuple(twist)) for a, b in zip(v, theta)]
     damping = as_damping(damping)
+    turning = check.choice("line_of_centres", line_of_centres, ("turning", "fixed")) == "turning"
     parts = channels(pair, tangential, rolling, twisting)
     settings: Settings = _checked_settings(
         solver,
@@ -162,7 +175,7 @@ def simulate_oblique_impacts(
     )
     model = oblique_model.model(parts[0], damping.model, settings)
     outputs = executor.run_kind(
-        _rows(pair, approaches, damping, parts), executor.Kind(settings, model)
+        _rows(pair, approaches, damping, parts, turning), executor.Kind(settings, model)
     )
     out = {name: values for (name, _), values in zip(oblique_model.OUTPUTS, outputs)}
     active = tuple(name for name, c in zip(CHANNELS, parts[0]) if c[0])
@@ -200,7 +213,7 @@ def _result(
     w_in = initial_velocities(pair, approach)
     w_out = np.asarray(out["w_end"], float)
     impulses = np.asarray(out["impulses"], float)
-    after = velocities_after(pair, approach, impulses)
+    after = velocities_after(pair, approach, impulses, float(out["tangential_gain"]))
     before = velocities_after(pair, approach, np.zeros(3))
     ke_in = kinetic_energy(pair, v_n, before)
     ke_out = kinetic_energy(pair, v_n_out, after)
@@ -226,6 +239,7 @@ def _result(
         impulse_ratio=float(impulses[0]) / j_n if j_n > 0 else math.nan,
         stuck=not separated,
         contact_time=float(out["contact_time"]),
+        turn=math.degrees(float(out["turn"])),
         velocities=after,
         KE_in=ke_in,
         KE_out=ke_out,
