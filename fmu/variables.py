@@ -2,7 +2,9 @@
 of value references (``jkr_variables.h``) are both generated from. The integer codes of the
 separation rules and damping models, and the damping models' units, come from the contact-model
 registry (dynamics.physics.contact), whose codes the C enumerations of fmu/src/jkr_model.h must
-match (tests/test_contact_models.py)."""
+match (tests/test_contact_models.py); the tangential channels' codes are :data:`TANGENTIAL`'s
+(the registry numbers no friction models; tests/test_fmu_oblique.py holds the C enumeration to
+them)."""
 
 from __future__ import annotations
 
@@ -33,6 +35,11 @@ SEPARATIONS = sorted(contact.JKR.separations, key=lambda rule: rule.code)
 DAMPING = sorted(
     (contact.lookup("damping", name) for name in contact.names("damping")), key=lambda m: m.code
 )
+
+
+#: The FMU's tangential channels, by code (JKR_TANGENTIAL_* in fmu/src/jkr_model.h): the
+#: registry's tangential models by their names; the friction registry has no codes of its own.
+TANGENTIAL = ("none", "linear_history", "mindlin")
 
 
 def _codes(choices: Iterable[tuple[int, str, str]]) -> str:
@@ -138,6 +145,62 @@ VARIABLES = [
         + "; ignored for none",
     ),
     Variable(
+        "tangential",
+        32,
+        "Integer",
+        "parameter",
+        0,
+        "",
+        "tangential channel in contact (docs/oblique.md): "
+        + _codes((code, name, "") for code, name in enumerate(TANGENTIAL)),
+    ),
+    Variable(
+        "k_t",
+        14,
+        "Real",
+        "parameter",
+        0.0,
+        "",
+        "tangential stiffness, >= 0: N/m (linear_history, > 0) or Pa (mindlin: k_t a; 0 = 8 G*)",
+    ),
+    Variable(
+        "mu_s",
+        15,
+        "Real",
+        "parameter",
+        0.3,
+        "1",
+        "friction coefficient, > 0: limit mu_s (Fn + 2 Fc)",
+    ),
+    Variable(
+        "x_gamma_t",
+        16,
+        "Real",
+        "parameter",
+        0.0,
+        "1",
+        "tangential damping ratio, >= 0: eta_t = x_gamma_t eta_n(a)",
+    ),
+    Variable(
+        "v_t0",
+        17,
+        "Real",
+        "parameter",
+        0.0,
+        "m/s",
+        "initial tangential velocity of the centres, (u1 - u2).e_t (impact angle atan(v_t0/v0))",
+    ),
+    Variable("omega1_0", 18, "Real", "parameter", 0.0, "rad/s", "initial spin of body 1 about e_z"),
+    Variable(
+        "omega2_0",
+        19,
+        "Real",
+        "parameter",
+        0.0,
+        "rad/s",
+        "initial spin of body 2 about e_z (0 for a wall)",
+    ),
+    Variable(
         "F_ext",
         40,
         "Real",
@@ -145,6 +208,33 @@ VARIABLES = [
         0.0,
         "N",
         "external force pressing the pair together, held over a communication step",
+    ),
+    Variable(
+        "F_t_ext",
+        41,
+        "Real",
+        "input",
+        0.0,
+        "N",
+        "external tangential force on body 1 along e_t (-F_t_ext on body 2), held over a step",
+    ),
+    Variable(
+        "torque1",
+        42,
+        "Real",
+        "input",
+        0.0,
+        "N.m",
+        "external torque on body 1 about e_z, held over a communication step",
+    ),
+    Variable(
+        "torque2",
+        43,
+        "Real",
+        "input",
+        0.0,
+        "N.m",
+        "external torque on body 2 about e_z, held over a step (ignored for a wall)",
     ),
     Variable(
         "alpha",
@@ -196,7 +286,79 @@ VARIABLES = [
         "J",
         "work of the damping force so far (integrated as a state)",
     ),
+    Variable(
+        "v_t", 80, "Real", "output", None, "m/s", "tangential velocity of the centres, u1 - u2"
+    ),
+    Variable("omega1", 81, "Real", "output", None, "rad/s", "spin of body 1 about e_z"),
+    Variable("omega2", 82, "Real", "output", None, "rad/s", "spin of body 2 about e_z"),
+    Variable(
+        "v_slip",
+        83,
+        "Real",
+        "output",
+        None,
+        "m/s",
+        "slip velocity of the contact point, v_t + R1 omega1 + R2 omega2",
+    ),
+    Variable(
+        "Ft",
+        84,
+        "Real",
+        "output",
+        None,
+        "N",
+        "tangential contact force on body 1 along e_t (0 out of contact)",
+    ),
+    Variable(
+        "e_t",
+        85,
+        "Real",
+        "output",
+        None,
+        "1",
+        "tangential restitution of the last separation, -v_slip,out / v_slip,in "
+        "(0 before any, or without slip when contact formed)",
+    ),
+    Variable(
+        "W_t",
+        86,
+        "Real",
+        "output",
+        None,
+        "J",
+        "work of the tangential channel so far, int -Ft v_slip dt (its spring's energy included)",
+    ),
+    Variable(
+        "E_spring",
+        87,
+        "Real",
+        "output",
+        None,
+        "J",
+        "spring energy 1/2 k xi^2 dropped with the tangential history at the separations so far",
+    ),
+    Variable(
+        "E_kin_t",
+        88,
+        "Real",
+        "output",
+        None,
+        "J",
+        "tangential and rotational kinetic energy, m* v_t^2/2 + I1 omega1^2/2 + I2 omega2^2/2",
+    ),
     Variable("n_contacts", 60, "Integer", "output", None, "", "number of contacts formed"),
+    Variable(
+        "t_mode",
+        61,
+        "Integer",
+        "output",
+        None,
+        "",
+        "tangential mode: 0 out of contact or no channel, 1 stick, 2 slip",
+    ),
+    Variable(
+        "n_transitions", 62, "Integer", "output", None, "", "stick <-> slip transitions so far"
+    ),
     Variable("in_contact", 70, "Boolean", "output", None, "", "the surfaces are in contact"),
     Variable(
         "stuck",
@@ -218,6 +380,8 @@ UNITS = {
     "Pa": {"kg": 1, "m": -1, "s": -2},
     "kg/m3": {"kg": 1, "m": -3},
     "J/m2": {"kg": 1, "s": -2},
+    "rad/s": {"rad": 1, "s": -1},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
     "1": {},
 }
 

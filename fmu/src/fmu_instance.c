@@ -15,8 +15,9 @@ enum { MESSAGE = 384, REASON = MESSAGE + 128, TEXT = REASON + 128 };
 static const char *const CATEGORIES[] = {"logEvents", "logStatusError", "logAll",
                                          "logStatusWarning"};
 #define N_CATEGORIES (sizeof CATEGORIES / sizeof CATEGORIES[0])
-/* The layout of a serialised state: 3 since a contact keeps its own time and energy budget. */
-static const unsigned char TAG[8] = {'J', 'K', 'R', 'S', 'T', 'A', 'T', '3'};
+/* The layout of a serialised state: 3 since a contact keeps its own time and energy budget, 4
+ * since the tangential motion is in it. */
+static const unsigned char TAG[8] = {'J', 'K', 'R', 'S', 'T', 'A', 'T', '4'};
 
 /* --- the states each FMI function may be called in (FMI 2.0 section 4.2.4, FMI 3.0 section 4.6;
  * the Event Mode row is never reached in FMI 2.0). Getters are allowed in every state, as FMI 3.0

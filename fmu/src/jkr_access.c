@@ -19,6 +19,12 @@ static const double *real_parameter(const JKRParameters *p, unsigned vr) {
     case VR_GAP0: return &p->gap0;
     case VR_RTOL: return &p->rtol;
     case VR_ETA_N: return &p->eta_n;
+    case VR_K_T: return &p->k_t;
+    case VR_MU_S: return &p->mu_s;
+    case VR_X_GAMMA_T: return &p->x_gamma_t;
+    case VR_V_T0: return &p->v_t0;
+    case VR_OMEGA1_0: return &p->omega1_0;
+    case VR_OMEGA2_0: return &p->omega2_0;
     default: return NULL;
     }
 }
@@ -29,6 +35,7 @@ static const int *int_parameter(const JKRParameters *p, unsigned vr) {
     case VR_EQUILIBRIUM_START: return &p->equilibrium_start;
     case VR_SEPARATION: return &p->separation;
     case VR_DAMPING: return &p->damping;
+    case VR_TANGENTIAL: return &p->tangential;
     default: return NULL;
     }
 }
@@ -49,6 +56,18 @@ int jkr_get_real(const JKRModel *m, unsigned vr, double *value) {
     case VR_W_DISS: *value = o.W_diss; break;
     case VR_W_DAMPING: *value = o.W_damping; break;
     case VR_E_N: *value = o.e_n; break;
+    case VR_F_T_EXT: *value = m->st.F_t; break;
+    case VR_TORQUE1: *value = m->st.torque1; break;
+    case VR_TORQUE2: *value = m->st.torque2; break;
+    case VR_V_T: *value = o.v_t; break;
+    case VR_OMEGA1: *value = o.omega1; break;
+    case VR_OMEGA2: *value = o.omega2; break;
+    case VR_V_SLIP: *value = o.v_slip; break;
+    case VR_FT: *value = o.Ft; break;
+    case VR_E_T: *value = o.e_t; break;
+    case VR_W_T: *value = o.W_t; break;
+    case VR_E_SPRING: *value = o.E_spring; break;
+    case VR_E_KIN_T: *value = o.E_kin_t; break;
     default: return ACCESS_UNKNOWN;
     }
     return ACCESS_OK;
@@ -57,7 +76,15 @@ int jkr_get_real(const JKRModel *m, unsigned vr, double *value) {
 int jkr_get_integer(const JKRModel *m, unsigned vr, int *value) {
     if (vr == VR_SEPARATION) { *value = m->p.separation; return ACCESS_OK; }
     if (vr == VR_DAMPING) { *value = m->p.damping; return ACCESS_OK; }
+    if (vr == VR_TANGENTIAL) { *value = m->p.tangential; return ACCESS_OK; }
     if (vr == VR_N_CONTACTS) { *value = m->st.n_contacts; return ACCESS_OK; }
+    if (vr == VR_N_TRANSITIONS) { *value = m->st.n_transitions; return ACCESS_OK; }
+    if (vr == VR_T_MODE) {
+        JKROutputs o;
+        jkr_outputs(m, &o);
+        *value = o.t_mode;
+        return ACCESS_OK;
+    }
     return ACCESS_UNKNOWN;
 }
 
@@ -84,9 +111,11 @@ static int set_checked(JKRModel *m, JKRParameters candidate, int parameters_sett
 }
 
 int jkr_set_real(JKRModel *m, unsigned vr, double value, int parameters_settable, char *msg, size_t n) {
-    if (vr == VR_F_EXT) {
-        if (jkr_check_input(value, msg, n) != JKR_OK) return ACCESS_REFUSED;
-        m->st.F_ext = value;
+    double *input = vr == VR_F_EXT ? &m->st.F_ext : vr == VR_F_T_EXT ? &m->st.F_t
+                  : vr == VR_TORQUE1 ? &m->st.torque1 : vr == VR_TORQUE2 ? &m->st.torque2 : NULL;
+    if (input) {
+        if (jkr_check_input(jkr_variable_name(vr), value, msg, n) != JKR_OK) return ACCESS_REFUSED;
+        *input = value;
         return ACCESS_OK;
     }
     JKRParameters candidate = m->p;
@@ -97,16 +126,17 @@ int jkr_set_real(JKRModel *m, unsigned vr, double value, int parameters_settable
 }
 
 int jkr_set_integer(JKRModel *m, unsigned vr, int value, int parameters_settable, char *msg, size_t n) {
-    if (vr != VR_SEPARATION && vr != VR_DAMPING) return ACCESS_UNKNOWN;
+    if (vr != VR_SEPARATION && vr != VR_DAMPING && vr != VR_TANGENTIAL) return ACCESS_UNKNOWN;
     JKRParameters candidate = m->p;
-    *(vr == VR_SEPARATION ? &candidate.separation : &candidate.damping) = value;
+    *(int *)int_parameter(&candidate, vr) = value; /* candidate is not const */
     return set_checked(m, candidate, parameters_settable, vr, msg, n);
 }
 
 int jkr_set_boolean(JKRModel *m, unsigned vr, int value, int parameters_settable, char *msg, size_t n) {
     JKRParameters candidate = m->p;
     int *param = (int *)int_parameter(&candidate, vr); /* candidate is not const */
-    if (!param || vr == VR_SEPARATION || vr == VR_DAMPING) return ACCESS_UNKNOWN;
+    if (!param || vr == VR_SEPARATION || vr == VR_DAMPING || vr == VR_TANGENTIAL)
+        return ACCESS_UNKNOWN;
     *param = value != 0;
     return set_checked(m, candidate, parameters_settable, vr, msg, n);
 }

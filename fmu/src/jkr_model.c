@@ -16,6 +16,7 @@ static double branch_force(double s, double k) { double s3 = s * s * s; return s
 static double branch_approach(double s, double k) { return s * (s * s * s - 2.0 * k); }                            /* 8.102 */
 static double branch_slope(double s, double k) { return 4.0 * s * s * s - 2.0 * k; }
 static double branch_potential(double s, double k) { double s3 = s * s * s; return s3 * s * (8.0 / 15.0 * s3 * s3 - 8.0 / 3.0 * k * s3 + 2.0 * k * k); }
+static double branch_force_slope(double s, double k) { return s * s * (8.0 * s * s * s - 12.0 * k); } /* dF~/ds */
 
 /* --- parameters ------------------------------------------------------------------------------ */
 
@@ -33,11 +34,44 @@ void jkr_default_parameters(JKRParameters *p) {
     p->equilibrium_start = 0;
     p->damping = JKR_DAMPING_NONE;
     p->eta_n = 0.0;
+    p->tangential = JKR_TANGENTIAL_NONE;
+    p->k_t = 0.0;
+    p->mu_s = 0.3;
+    p->x_gamma_t = 0.0;
+    p->v_t0 = p->omega1_0 = p->omega2_0 = 0.0;
 }
 
 static int bad(char *msg, size_t n, const char *name, double value, const char *range) {
     snprintf(msg, n, "%s = %g is not valid: %s", name, value, range);
     return JKR_ERROR;
+}
+
+/* The tangential channel's parameters and the initial tangential motion. */
+static int check_tangential(const JKRParameters *p, char *msg, size_t n) {
+    if (p->tangential < JKR_TANGENTIAL_NONE || p->tangential > JKR_TANGENTIAL_MINDLIN)
+        return bad(msg, n, "tangential", p->tangential,
+                   "must be 0 (none), 1 (linear_history) or 2 (mindlin)");
+    if (!isfinite(p->k_t) || p->k_t < 0.0)
+        return bad(msg, n, "k_t", p->k_t, "must be finite and >= 0 (0: 8 G*, mindlin only)");
+    if (!isfinite(p->mu_s) || p->mu_s <= 0.0)
+        return bad(msg, n, "mu_s", p->mu_s,
+                   "must be finite and > 0 (a frictionless contact: tangential = 0)");
+    if (!isfinite(p->x_gamma_t) || p->x_gamma_t < 0.0)
+        return bad(msg, n, "x_gamma_t", p->x_gamma_t, "must be finite and >= 0");
+    if (!isfinite(p->v_t0)) return bad(msg, n, "v_t0", p->v_t0, "must be finite");
+    if (!isfinite(p->omega1_0)) return bad(msg, n, "omega1_0", p->omega1_0, "must be finite");
+    if (!isfinite(p->omega2_0)) return bad(msg, n, "omega2_0", p->omega2_0, "must be finite");
+    return JKR_OK;
+}
+
+/* What only the whole set can say, checked when initialization ends (not at each set, whose
+ * order an importer chooses): linear_history's spring is given, and a wall does not spin. */
+static int check_combination(const JKRParameters *p, char *msg, size_t n) {
+    if (p->tangential == JKR_TANGENTIAL_LINEAR_HISTORY && p->k_t == 0.0)
+        return bad(msg, n, "k_t", p->k_t, "must be > 0 for linear_history (N/m)");
+    if (p->wall && p->omega2_0 != 0.0)
+        return bad(msg, n, "omega2_0", p->omega2_0, "must be 0: a wall does not spin");
+    return JKR_OK;
 }
 
 int jkr_check_parameters(const JKRParameters *p, char *msg, size_t n) {
@@ -61,11 +95,18 @@ int jkr_check_parameters(const JKRParameters *p, char *msg, size_t n) {
                    "must be 0 (none), 1 (velocity), 2 (mass_velocity) or 3 (viscoelastic)");
     if (!isfinite(p->eta_n) || p->eta_n < 0.0)
         return bad(msg, n, "eta_n", p->eta_n, "must be finite and >= 0");
-    return JKR_OK;
+    return check_tangential(p, msg, n);
 }
 
-int jkr_check_input(double F_ext, char *msg, size_t n) {
-    return isfinite(F_ext) ? JKR_OK : bad(msg, n, "F_ext", F_ext, "must be finite");
+int jkr_check_input(const char *name, double value, char *msg, size_t n) {
+    return isfinite(value) ? JKR_OK : bad(msg, n, name, value, "must be finite");
+}
+
+static int check_inputs(const JKRState *st, char *msg, size_t n) {
+    if (jkr_check_input("F_ext", st->F_ext, msg, n) || jkr_check_input("F_t_ext", st->F_t, msg, n) ||
+        jkr_check_input("torque1", st->torque1, msg, n) || jkr_check_input("torque2", st->torque2, msg, n))
+        return JKR_ERROR;
+    return JKR_OK;
 }
 
 /* --- initialisation -------------------------------------------------------------------------- */
@@ -83,8 +124,17 @@ static double equilibrium_s(double f, double k) {
     return 0.5 * (lo + hi);
 }
 
+static int initial_mode(const JKRModel *m, double s, double v);
+static double tangential_energy(const JKRModel *m);
+static double slip_velocity(const JKRModel *m);
+
 static void start_contact(JKRModel *m, double s, double alpha_dot) {
     JKRState *st = &m->st;
+    /* the tangential channel starts with no history, in the mode its first instant decides */
+    st->xi = st->W_t_open = st->W_x = st->e_err_t = 0.0;
+    st->e_in_t = tangential_energy(m);
+    st->v_slip_contact = slip_velocity(m);
+    st->t_mode = initial_mode(m, s, alpha_dot / m->sc.V);
     st->in_contact = 1;
     st->s = s;
     st->v = alpha_dot / m->sc.V;
@@ -120,6 +170,17 @@ static int derive_scales(const JKRParameters *p, JKRScales *sc, char *msg, size_
     sc->beta = p->damping == JKR_DAMPING_VELOCITY ? p->eta_n * sc->T / sc->m
              : p->damping == JKR_DAMPING_MASS_VELOCITY ? p->eta_n * sc->T
              : p->damping == JKR_DAMPING_VISCOELASTIC ? p->eta_n * sc->A * sc->T : 0.0;
+    /* the tangential channel's stiffness in F0/alpha0 (k_t N/m, or k_t a with k_t in Pa, 8 G* by
+     * default: 1/G* = (2 - nu1)/G1 + (2 - nu2)/G2), and the spins' mobility (solid spheres) */
+    double G1 = p->E1 / (2.0 * (1.0 + p->nu1)), G2 = p->E2 / (2.0 * (1.0 + p->nu2));
+    double G = 1.0 / ((2.0 - p->nu1) / G1 + (2.0 - p->nu2) / G2);
+    double k_t = p->k_t > 0.0 ? p->k_t : 8.0 * G;
+    sc->k0 = p->tangential == JKR_TANGENTIAL_NONE ? 0.0
+           : k_t * (p->tangential == JKR_TANGENTIAL_MINDLIN ? sc->A : 1.0) * sc->alpha0 / sc->F0;
+    sc->I1 = 0.4 * m1 * p->R1 * p->R1;
+    sc->I2 = p->wall ? 0.0 : 0.4 / inv_m2 * p->R2 * p->R2;
+    sc->mob1 = sc->m * p->R1 * p->R1 / sc->I1;
+    sc->mob2 = p->wall ? 0.0 : sc->m * p->R2 * p->R2 / sc->I2;
     if (!(isfinite(sc->V) && isfinite(sc->T) && sc->V > 0.0 && sc->T > 0.0)) {
         snprintf(msg, n, "the parameters give no finite time scale (R* = %g, E* = %g, m* = %g)", sc->R, sc->E, sc->m);
         return JKR_ERROR;
@@ -131,12 +192,16 @@ int jkr_initialize(JKRModel *m, double t0, char *msg, size_t n) {
     const JKRParameters *p = &m->p;
     JKRScales *sc = &m->sc;
     JKRState *st = &m->st;
-    if (jkr_check_parameters(p, msg, n) != JKR_OK || jkr_check_input(st->F_ext, msg, n) != JKR_OK)
+    if (jkr_check_parameters(p, msg, n) != JKR_OK || check_combination(p, msg, n) != JKR_OK ||
+        check_inputs(st, msg, n) != JKR_OK)
         return JKR_ERROR;
     if (derive_scales(p, sc, msg, n) != JKR_OK) return JKR_ERROR;
-    double F_ext = st->F_ext;
+    const JKRState inputs = *st;
+    const double F_ext = inputs.F_ext;
     memset(st, 0, sizeof *st);
-    st->F_ext = F_ext;
+    st->F_ext = inputs.F_ext, st->F_t = inputs.F_t;
+    st->torque1 = inputs.torque1, st->torque2 = inputs.torque2;
+    st->u_t = p->v_t0, st->omega1 = p->omega1_0, st->omega2 = p->wall ? 0.0 : p->omega2_0;
     st->t = t0;
     st->h = 1e-3;
     if (p->equilibrium_start) {
@@ -227,15 +292,41 @@ static const char *advice(const JKRModel *m, char *text, size_t n) {
     return text;
 }
 
+/* The tangential budget of the open contact, in J: its tangential and rotational energy when it
+ * formed and the work of the tangential inputs since, against that energy now and the channel's
+ * work (its spring's energy included). The tangential motion conserves 1/2 m* u^2 + 1/2 I1
+ * omega1^2 + 1/2 I2 omega2^2 + W_t - W_x exactly, so the residual is the integrator's error (and
+ * rounding), held to the normal budget's limit: a margin over the error its steps admit, never
+ * more than JKR_ENERGY_LIMIT of the impact's energy. */
+static int tangential_budget_closes(const JKRModel *m, const Budget *b, char *msg, size_t n) {
+    const JKRState *st = &m->st;
+    const double ke = tangential_energy(m), residual = st->e_in_t + st->W_x - ke - st->W_t_open;
+    const double rounding =
+        64.0 * DBL_EPSILON * (st->e_in_t + fabs(st->W_x) + ke + fabs(st->W_t_open));
+    const double scale = fmax(fmax(st->e_in_t, fabs(st->W_x)),
+                              m->sc.F0 * m->sc.alpha0 * impact_energy(m, b));
+    const double limit =
+        fmin(JKR_ENERGY_MARGIN * st->e_err_t + rounding, JKR_ENERGY_LIMIT * scale);
+    char what[96];
+    if (isfinite(residual) && fabs(residual) <= limit) return JKR_OK;
+    snprintf(msg, n,
+             "the contact's tangential energy budget does not close: it is off by %.3g J, %.2g of "
+             "the impact's energy %.3g J (limit %.2g); %s",
+             residual, residual / scale, scale, limit / scale, advice(m, what, sizeof what));
+    return JKR_ERROR;
+}
+
 /* The budget of the contact at the state (s, v, w): JKR_ERROR with a message if it does not close
- * to energy_limit. Checked at the end of each step in contact, and of a restored state. */
+ * to energy_limit, normal or tangential. Checked at the end of each step in contact, and of a
+ * restored state. */
 static int budget_closes(const JKRModel *m, double s, double v, double w, char *msg, size_t n) {
     Budget b = budget_at(m, s, v, w);
     const double energy = m->sc.F0 * m->sc.alpha0, residual = residual_of(&b);
     const double limit = energy_limit(m, &b, s), scale = impact_energy(m, &b);
     char what[96];
     if (!isfinite(m->st.e_in)) return JKR_OK; /* no budget to check: advance_contact refuses it */
-    if (isfinite(residual) && fabs(residual) <= limit) return JKR_OK;
+    if (isfinite(residual) && fabs(residual) <= limit)
+        return tangential_budget_closes(m, &b, msg, n);
     snprintf(msg, n,
              "the contact's energy budget does not close: it is off by %.3g J, %.2g of the "
              "impact's energy %.3g J (limit %.2g); %s",
@@ -326,12 +417,19 @@ static int check_invariants(const JKRModel *m, int initialized, char *msg, size_
     const double margin = 1e-12, energy = m->sc.F0 * m->sc.alpha0;
     const struct { const char *name; double value; } contact[] = {
         {"s", st->s}, {"v", st->v}, {"tt", st->tt}, {"w", st->w},
-        {"e_in", st->e_in}, {"w_ext", st->w_ext}, {"e_err", st->e_err}};
+        {"e_in", st->e_in}, {"w_ext", st->w_ext}, {"e_err", st->e_err},
+        {"xi", st->xi}, {"W_t_open", st->W_t_open}, {"W_x", st->W_x}, {"e_in_t", st->e_in_t},
+        {"e_err_t", st->e_err_t}, {"v_slip_contact", st->v_slip_contact},
+        {"t_mode", st->t_mode}};
     if (st->w < 0.0) return bad(msg, n, "w", st->w, "the damping work must be >= 0");
     for (size_t i = 0; !st->in_contact && i < sizeof contact / sizeof contact[0]; i++)
         if (contact[i].value != 0.0)
             return bad(msg, n, contact[i].name, contact[i].value, "must be 0 out of contact");
     if (st->W_damping < 0.0) return bad(msg, n, "W_damping", st->W_damping, "must be >= 0");
+    if (m->p.wall && st->omega2 != 0.0)
+        return bad(msg, n, "omega2", st->omega2, "must be 0: a wall does not spin");
+    if (m->p.tangential == JKR_TANGENTIAL_NONE && (st->t_mode != 0 || st->xi != 0.0))
+        return bad(msg, n, "t_mode", st->t_mode, "no tangential channel: no mode nor history");
     if (st->W_damping > st->W_diss * (1.0 + margin) + margin * energy)
         return bad(msg, n, "W_damping", st->W_damping, "must not exceed W_diss");
     if (initialized && st->in_contact && st->s < m->sc.s_sep * (1.0 - margin))
@@ -352,10 +450,15 @@ static int check_counters(const JKRState *st, char *msg, size_t n) {
     if (st->in_contact && st->n_contacts == 0)
         return bad(msg, n, "n_contacts", 0, "must be >= 1 in contact");
     if (st->stuck && !st->in_contact) return bad(msg, n, "stuck", 1, "must be 0 out of contact");
-    if (st->n_contacts == 0 &&
-        (st->W_diss != 0.0 || st->W_damping != 0.0 || st->e_n != 0.0 || st->v_contact != 0.0))
+    if (st->n_transitions < 0) return bad(msg, n, "n_transitions", st->n_transitions, "must be >= 0");
+    if (st->t_mode < -1 || st->t_mode > 1)
+        return bad(msg, n, "t_mode", st->t_mode, "must be -1, 0 or 1");
+    if (st->n_contacts == 0 && (st->W_diss != 0.0 || st->W_damping != 0.0 || st->e_n != 0.0 ||
+                                st->v_contact != 0.0 || st->W_t != 0.0 || st->E_spring != 0.0 ||
+                                st->e_t != 0.0 || st->n_transitions != 0))
         return bad(msg, n, "n_contacts", 0,
-                   "no contact yet, but W_diss, W_damping, e_n or v_contact is not 0");
+                   "no contact yet, but W_diss, W_damping, e_n, v_contact or a tangential total "
+                   "(W_t, E_spring, e_t, n_transitions) is not 0");
     return JKR_OK;
 }
 
@@ -370,7 +473,9 @@ int jkr_check_state(const JKRModel *m, int initialized, char *msg, size_t n) {
         check_flag("equilibrium_start", m->p.equilibrium_start, msg, n) ||
         check_flag("in_contact", st->in_contact, msg, n) || check_flag("stuck", st->stuck, msg, n))
         return JKR_ERROR;
-    if (initialized && derive_scales(&m->p, &expected, msg, n) != JKR_OK) return JKR_ERROR;
+    if (initialized && (check_combination(&m->p, msg, n) != JKR_OK ||
+                        derive_scales(&m->p, &expected, msg, n) != JKR_OK))
+        return JKR_ERROR;
     if (memcmp(&expected, &m->sc, sizeof expected) != 0) {
         snprintf(msg, n, "the scales are not those of the parameters");
         return JKR_ERROR;
@@ -392,7 +497,17 @@ int jkr_check_state(const JKRModel *m, int initialized, char *msg, size_t n) {
         {"output alpha", o.alpha, any}, {"output alpha_dot", o.alpha_dot, any},
         {"output Fn", o.Fn, any},    {"output a", o.a, 0.0},
         {"output E_kin", o.E_kin, 0.0}, {"output W_diss", o.W_diss, any},
-        {"output W_damping", o.W_damping, any}};
+        {"output W_damping", o.W_damping, any},
+        {"u_t", st->u_t, any},       {"omega1", st->omega1, any},
+        {"omega2", st->omega2, any}, {"xi", st->xi, any},
+        {"W_t_open", st->W_t_open, any}, {"W_x", st->W_x, any},
+        {"e_in_t", st->e_in_t, 0.0}, {"e_err_t", st->e_err_t, 0.0},
+        {"F_t_ext", st->F_t, any},   {"torque1", st->torque1, any},
+        {"torque2", st->torque2, any}, {"g_ext[0]", st->g_ext[0], any},
+        {"g_ext[1]", st->g_ext[1], any}, {"g_ext[2]", st->g_ext[2], any},
+        {"W_t", st->W_t, any},       {"E_spring", st->E_spring, 0.0},
+        {"e_t", st->e_t, any},       {"v_slip_contact", st->v_slip_contact, any},
+        {"output Ft", o.Ft, any},    {"output E_kin_t", o.E_kin_t, 0.0}};
     if (check_bounded(fields, sizeof fields / sizeof fields[0], msg, n) != JKR_OK) return JKR_ERROR;
     /* e_in is +inf only where the potential itself overflows (an equilibrium_start under a force
      * whose energy float64 cannot hold, which advance_contact refuses to step) */
@@ -402,18 +517,161 @@ int jkr_check_state(const JKRModel *m, int initialized, char *msg, size_t n) {
     return check_invariants(m, initialized, msg, n);
 }
 
-/* --- Dormand-Prince 5(4) on y = (s, v, t~, W~) -------------------------------------------- */
+/* --- Dormand-Prince 5(4) on y = (s, v, t~, W~, u~, O1, O2, xi~, W~_t, W~_x) ------------------ */
 
-#define DIM 4
+/* The normal state (s, v, t~, W~), then the tangential one: the centres' tangential velocity and
+ * the contact point's velocities of the spins, u~ = u_t/V, O_i = R_i omega_i/V (so that the slip
+ * velocity is w~ = u~ + O1 + O2), the history xi~ = xi/alpha0, and the works of the channel and of
+ * the tangential inputs in F0 alpha0. */
+#define DIM 10
+enum { U = 4, O1 = 5, O2 = 6, XI = 7, WT = 8, WX = 9 };
 typedef struct { double y[DIM]; } Vec;
 
+/* c~ = beta s^(2p), the normal damping rate (zero without damping) */
+static double damping_rate(const JKRModel *m, double s) {
+    return m->p.damping == JKR_DAMPING_VISCOELASTIC ? m->sc.beta * s * s : m->sc.beta;
+}
+
+/* --- the tangential channel (docs/oblique.md, The frictional channel) -------------------------- */
+
+/* Its spring k~, dashpot eta~ and Coulomb limit L~ = mu_s (F~n + 2 F~c) at s (F~c = 3 kappa^2), in
+ * units of F0 per alpha0, per V and F0: the kernels of dynamics.physics.contact.friction. */
+typedef struct { double k, eta, limit; } Kernel;
+
+static Kernel kernel_at(const JKRModel *m, double s) {
+    const double kappa = m->sc.kappa;
+    Kernel q = {m->sc.k0 * (m->p.tangential == JKR_TANGENTIAL_MINDLIN ? s * s : 1.0),
+                m->p.x_gamma_t * damping_rate(m, s),
+                m->p.mu_s * (branch_force(s, kappa) + 6.0 * kappa * kappa)};
+    return q;
+}
+
+static double slip_of(Vec y) { return y.y[U] + y.y[O1] + y.y[O2]; }
+
+/* The channel's force on body 1 along e_t, f~: -(k~ xi~ + eta~ w~) in stick, mode L~ in slip. */
+static double channel_force(const JKRModel *m, Vec y, const Kernel *q) {
+    if (m->p.tangential == JKR_TANGENTIAL_NONE) return 0.0;
+    return m->st.t_mode == 0 ? -(q->k * y.y[XI] + q->eta * slip_of(y)) : m->st.t_mode * q->limit;
+}
+
+/* The history on the limit for the slip mode: k~ xi~ + eta~ w~ = -mode L~ (0 where k~ = 0, a Hertz
+ * contact's first instant). */
+static double limit_history(const JKRModel *m, Vec y, const Kernel *q) {
+    return q->k > 0.0 ? -(m->st.t_mode * q->limit + q->eta * slip_of(y)) / q->k : 0.0;
+}
+
+/* The residual of the channel's next transition, crossing zero upwards there, and in *scale the
+ * magnitude of its terms (its rounding). Stick ends where |k~ xi~ + eta~ w~| reaches L~; slip ends
+ * where the slip rate, the history's rate in stick less that of the history on the limit, turns:
+ * here k~ times it, mode (k~ w~ alpha~' + mode L~' + eta~' w~ + eta~ w~' + xi~_L k~'), every rate
+ * d/dtau along the slip field (finite at alpha_s, where alpha~' = 0; zero at a Hertz contact's
+ * first instant). */
+static double transition_residual(const JKRModel *m, Vec y, double *scale) {
+    const JKRScales *sc = &m->sc;
+    const double s = y.y[0], v = y.y[1], w = slip_of(y), mode = m->st.t_mode;
+    const Kernel q = kernel_at(m, s);
+    if (mode == 0.0) {
+        double trial = q.k * y.y[XI] + q.eta * w;
+        *scale = fabs(q.k * y.y[XI]) + fabs(q.eta * w) + q.limit;
+        return fabs(trial) - q.limit;
+    }
+    const double *g = m->st.g_ext, slope = branch_slope(s, sc->kappa);
+    double dk = m->p.tangential == JKR_TANGENTIAL_MINDLIN ? sc->k0 * 2.0 * s * v : 0.0;
+    double deta = m->p.damping == JKR_DAMPING_VISCOELASTIC ? m->p.x_gamma_t * sc->beta * 2.0 * s * v
+                                                           : 0.0;
+    double dlimit = m->p.mu_s * branch_force_slope(s, sc->kappa) * v;
+    double dw = ((1.0 + sc->mob1 + sc->mob2) * mode * q.limit + g[0] + sc->mob1 * g[1] +
+                 sc->mob2 * g[2]) * slope;
+    double terms[] = {q.k * w * slope, mode * dlimit, deta * w, q.eta * dw,
+                      limit_history(m, y, &q) * dk};
+    double sum = 0.0;
+    *scale = 0.0;
+    for (int i = 0; i < 5; i++) sum += terms[i], *scale += fabs(terms[i]);
+    return mode * sum;
+}
+
+/* The slip velocity of the contact point u_t + R1 omega1 + R2 omega2 [m/s], and the tangential and
+ * rotational kinetic energy [J] of the relative motion (as dynamics.physics.oblique_impact). */
+static double slip_velocity(const JKRModel *m) {
+    const JKRState *st = &m->st;
+    return st->u_t + m->p.R1 * st->omega1 + (m->p.wall ? 0.0 : m->p.R2 * st->omega2);
+}
+
+static double tangential_energy(const JKRModel *m) {
+    const JKRState *st = &m->st;
+    return 0.5 * (m->sc.m * st->u_t * st->u_t + m->sc.I1 * st->omega1 * st->omega1 +
+                  m->sc.I2 * st->omega2 * st->omega2);
+}
+
+/* The contact's state as the integrator's y, and back (the tangential part is kept in SI). */
+static Vec contact_state(const JKRModel *m) {
+    const JKRState *st = &m->st;
+    const JKRScales *sc = &m->sc;
+    const double V = sc->V, E0 = sc->F0 * sc->alpha0;
+    Vec y = {{st->s, st->v, st->tt, st->w, st->u_t / V, m->p.R1 * st->omega1 / V,
+              m->p.wall ? 0.0 : m->p.R2 * st->omega2 / V, st->xi / sc->alpha0, st->W_t_open / E0,
+              st->W_x / E0}};
+    return y;
+}
+
+static void keep_tangential(JKRModel *m, Vec y) {
+    JKRState *st = &m->st;
+    const JKRScales *sc = &m->sc;
+    const double V = sc->V, E0 = sc->F0 * sc->alpha0;
+    st->u_t = V * y.y[U], st->omega1 = V * y.y[O1] / m->p.R1;
+    st->omega2 = m->p.wall ? 0.0 : V * y.y[O2] / m->p.R2;
+    st->xi = sc->alpha0 * y.y[XI], st->W_t_open = E0 * y.y[WT], st->W_x = E0 * y.y[WX];
+}
+
+/* A transition at y: stick -> slip in the trial force's direction, slip -> stick from the history
+ * on the limit (as dynamics.numerics.oblique). */
+static void switch_mode(JKRModel *m, Vec *y) {
+    const Kernel q = kernel_at(m, y->y[0]);
+    JKRState *st = &m->st;
+    if (st->t_mode == 0) {
+        st->t_mode = q.k * y->y[XI] + q.eta * slip_of(*y) > 0.0 ? -1 : 1;
+    } else {
+        y->y[XI] = limit_history(m, *y, &q);
+        st->t_mode = 0;
+    }
+    st->n_transitions++;
+}
+
+/* The channel's first mode when a contact forms at s with the approach speed v~ (as
+ * dynamics.numerics.oblique._initial_modes): stick where the force sticking needs, eta~ w~ with no
+ * history, is within the limit. A Hertz contact starts with a zero limit and stiffness; then the
+ * leading powers of t decide (docs/oblique.md, The first instant): with stick xi~ = w~ t~ the spring
+ * force k0 |w~| v~^(p/2) t~^(1 + p/2) and any dashpot (a lower power) against the limit
+ * (4/3) mu_s v~^(3/2) t~^(3/2): a linear spring (p = 0) or a dashpot slips, Mindlin (p = 1)
+ * compares the coefficients. */
+static int initial_mode(const JKRModel *m, double s, double v) {
+    if (m->p.tangential == JKR_TANGENTIAL_NONE) return 0;
+    const double w = slip_velocity(m) / m->sc.V;
+    const Kernel q = kernel_at(m, s);
+    int slips;
+    if (q.limit > 0.0) {
+        slips = fabs(q.eta * w) > q.limit;
+        return slips ? (q.eta * w > 0.0 ? -1 : 1) : 0;
+    }
+    slips = w != 0.0 && (m->p.tangential == JKR_TANGENTIAL_LINEAR_HISTORY ||
+                         m->p.x_gamma_t * m->sc.beta > 0.0 ||
+                         m->sc.k0 * fabs(w) * sqrt(v) > 4.0 / 3.0 * m->p.mu_s * v * sqrt(v));
+    return slips ? (w > 0.0 ? -1 : 1) : 0;
+}
+
+/* The vector field d/dtau (dt~/dtau = alpha~'(s)): the normal motion, and the tangential one under
+ * the channel's force f~ and the inputs g (du~/dt~ = f~ + g0, dO_i/dt~ = mob_i (f~ + g_i)). */
 static Vec field(const JKRModel *m, Vec y) {
     double k = m->sc.kappa, s = y.y[0], slope = branch_slope(s, k);
-    /* c~ = beta s^(2p) (zero without damping) */
-    double c = m->p.damping == JKR_DAMPING_VISCOELASTIC ? m->sc.beta * s * s : m->sc.beta;
+    double c = damping_rate(m, s);
     double drag = c * y.y[1];
+    const Kernel q = kernel_at(m, s);
+    const double f = channel_force(m, y, &q), *g = m->st.g_ext, w = slip_of(y);
+    const int sticks = m->p.tangential != JKR_TANGENTIAL_NONE && m->st.t_mode == 0;
     Vec d = {{y.y[1], (m->st.f_ext - branch_force(s, k) - drag) * slope, slope,
-              drag * y.y[1] * slope}};
+              drag * y.y[1] * slope, (f + g[0]) * slope, m->sc.mob1 * (f + g[1]) * slope,
+              m->sc.mob2 * (f + g[2]) * slope, sticks ? w * slope : 0.0, -f * w * slope,
+              (g[0] * y.y[U] + g[1] * y.y[O1] + g[2] * y.y[O2]) * slope}};
     return d;
 }
 
@@ -447,14 +705,16 @@ static Vec rk_step_fsal(const JKRModel *m, Vec y0, Vec k1, double h, double *err
     if (err) {
         k[6] = field(m, y1);
         *k_end = k[6];
-        Vec ev = axpy((Vec){{0, 0, 0, 0}}, h, e, k, 7);
+        Vec ev = axpy((Vec){{0}}, h, e, k, 7);
         *error = ev;
         double tol = m->p.rtol, sum = 0.0, scaled[DIM];
         for (int i = 0; i < DIM; i++)
             scaled[i] = ev.y[i] / (tol + tol * fmax(fabs(y0.y[i]), fabs(y1.y[i])));
         for (int i = 0; i < 3; i++) sum += scaled[i] * scaled[i];
-        /* RMS of (s, v, t~), or W~'s error if larger: without damping the steps do not change */
-        *err = fmax(sqrt(sum / 3.0), fabs(scaled[3]));
+        /* RMS of (s, v, t~), or the largest error of the rest if larger (as dynamics): without
+         * damping and tangential motion the steps do not change */
+        *err = sqrt(sum / 3.0);
+        for (int i = 3; i < DIM; i++) *err = fmax(*err, fabs(scaled[i]));
     }
     return y1;
 }
@@ -474,10 +734,28 @@ static double step_energy_error(const JKRModel *m, Vec y, Vec error) {
            4.0 * DBL_EPSILON * (fabs(dI_ds * s) + v * v + fabs(y.y[3]));
 }
 
+/* The same for the tangential budget, whose first integral is 1/2 u~^2 + O1^2/(2 mob1) +
+ * O2^2/(2 mob2) + W~_t - W~_x: its gradient times the estimate, and rounding; in J. */
+static double step_tangential_error(const JKRModel *m, Vec y, Vec error) {
+    const double mob[] = {1.0, m->sc.mob1, m->sc.mob2};
+    double sum = fabs(error.y[WT]) + fabs(error.y[WX]), size = fabs(y.y[WT]) + fabs(y.y[WX]);
+    for (int i = 0; i < 3; i++) {
+        if (mob[i] == 0.0) continue; /* a wall's spin */
+        sum += fabs(y.y[U + i] * error.y[U + i]) / mob[i];
+        size += y.y[U + i] * y.y[U + i] / mob[i];
+    }
+    return m->sc.F0 * m->sc.alpha0 * (sum + 4.0 * DBL_EPSILON * size);
+}
+
 typedef double (*Residual)(const JKRModel *m, Vec y, double target);
 static double res_time(const JKRModel *m, Vec y, double target) { (void)m; return y.y[2] - target; }
 static double res_sep(const JKRModel *m, Vec y, double target) { (void)target; return y.y[0] - m->sc.s_sep; }
 static double res_vel(const JKRModel *m, Vec y, double target) { (void)m; (void)target; return y.y[1]; }
+static double res_mode(const JKRModel *m, Vec y, double target) {
+    double scale;
+    (void)target;
+    return transition_residual(m, y, &scale);
+}
 
 /* The step length theta in [lo, hi] where residual(step(y0, theta)) = 0, residual changing sign
  * over the bracket: the Illinois variant of regula falsi, each evaluation one solver step. */
@@ -536,8 +814,13 @@ static void end_contact(JKRModel *m) {
     double w = m->sc.F0 * m->sc.alpha0 * st->w;
     st->W_diss += w;
     st->W_damping += w;
-    st->in_contact = 0, st->stuck = 0;
+    /* the channel's history is dropped, and the energy its spring holds with it (docs/oblique.md) */
+    const Kernel q = kernel_at(m, st->s);
+    st->E_spring += 0.5 * q.k * (m->sc.F0 / m->sc.alpha0) * st->xi * st->xi;
+    st->W_t += st->W_t_open;
+    st->in_contact = 0, st->stuck = 0, st->t_mode = 0;
     st->s = st->v = st->tt = st->w = st->e_in = st->w_ext = st->e_err = 0.0;
+    st->xi = st->W_t_open = st->W_x = st->e_in_t = st->e_err_t = st->v_slip_contact = 0.0;
 }
 
 /* The contact ends at the separation state in st, once its energy budget is checked. */
@@ -552,6 +835,8 @@ static int separate(JKRModel *m, char *msg, size_t n) {
     st->W_diss += sc->F0 * sc->alpha0 *
                   (branch_potential(st->s, sc->kappa) - branch_potential(sc->s_contact, sc->kappa));
     st->e_n = st->v_contact > 0.0 ? fabs(st->alpha_dot) / st->v_contact : 0.0;
+    /* e_t at the contact point (0 without slip when contact formed: FMI outputs are never NaN) */
+    st->e_t = st->v_slip_contact != 0.0 ? -slip_velocity(m) / st->v_slip_contact : 0.0;
     end_contact(m);
     return JKR_OK;
 }
@@ -559,7 +844,7 @@ static int separate(JKRModel *m, char *msg, size_t n) {
 /* Hertz contact from rest at alpha = 0: the time change is singular there (ds/dtau = 0 and
  * dt/dtau = 0). The force vanishes like alpha^(3/2), so start with a short free flight; with
  * nothing pressing, the surfaces part at rest, with no force (REST). */
-enum { NONE, TIME, SEP, REST };
+enum { NONE, TIME, SEP, REST, SWITCH };
 
 static int hertz_from_rest(JKRState *st, double tt_end) {
     if (!(st->f_ext > 0.0)) return REST;
@@ -574,14 +859,20 @@ static int contact_steps(JKRModel *m, double tt_end, int *kind, unsigned long *w
                          char *msg, size_t n) {
     JKRState *st = &m->st;
     const double s_sep = m->sc.s_sep, tt0 = st->tt;
-    Vec k1 = field(m, (Vec){{st->s, st->v, st->tt, st->w}}), k_next;
+    const int channel = m->p.tangential != JKR_TANGENTIAL_NONE;
+    Vec k1 = field(m, contact_state(m)), k_next;
     while (st->tt < tt_end) {
         if (++*work > JKR_STEP_BUDGET) {
             snprintf(msg, n, "the work budget of one step (%lu solver steps) is spent at t = %.17g s",
                      JKR_STEP_BUDGET, t0 + (st->tt - tt0) * m->sc.T);
             return JKR_BUDGET;
         }
-        Vec y0 = {{st->s, st->v, st->tt, st->w}}, error;
+        if (st->n_transitions == INT_MAX) {
+            snprintf(msg, n, "n_transitions = %d: a further transition cannot be counted",
+                     st->n_transitions);
+            return JKR_ERROR;
+        }
+        Vec y0 = contact_state(m), error;
         double h = st->h, err;
         Vec y1 = rk_step_fsal(m, y0, k1, h, &err, &k_next, &error);
         if (!(err <= 1.0)) {
@@ -596,6 +887,7 @@ static int contact_steps(JKRModel *m, double tt_end, int *kind, unsigned long *w
         }
         st->steps++;
         st->e_err += step_energy_error(m, y1, error);
+        st->e_err_t += step_tangential_error(m, y1, error);
         double h_next = h * (err > 0.0 ? fmin(5.0, fmax(0.2, 0.9 * pow(err, -0.2))) : 5.0);
         double theta = h;
         *kind = NONE;
@@ -616,11 +908,30 @@ static int contact_steps(JKRModel *m, double tt_end, int *kind, unsigned long *w
                 if (turning_check(m, yt.y[0], yt.y[3], msg, n) != JKR_OK) return JKR_ERROR;
             }
         }
+        if (channel) {
+            /* a transition before the step's end or its first normal event (beyond separation
+             * the channel has no meaning): its residual from <= 0 to above its rounding (a
+             * channel freshly switched starts on its surface, at a residual of rounding size) */
+            double scale, g0 = transition_residual(m, y0, &scale);
+            double g1 = transition_residual(m, theta == h ? y1 : rk_step(m, y0, k1, theta, NULL),
+                                            &scale);
+            if (g0 <= 0.0 && g1 > 64.0 * DBL_EPSILON * scale) {
+                theta = locate(m, y0, k1, 0.0, theta, res_mode, 0.0);
+                *kind = SWITCH;
+            }
+        }
         Vec y = *kind == NONE ? y1 : rk_step(m, y0, k1, theta, NULL);
         if (*kind == TIME) y.y[2] = tt_end;
+        if (*kind == SWITCH) switch_mode(m, &y);
+        if (channel && st->t_mode != 0) { /* in slip the history is its limit's (not integrated) */
+            const Kernel q = kernel_at(m, y.y[0]);
+            y.y[XI] = limit_history(m, y, &q);
+        }
         /* W~ integrates eta v^2 >= 0: a step cannot lower it, only rounding could */
         st->s = y.y[0], st->v = y.y[1], st->tt = y.y[2], st->w = fmax(y.y[3], st->w);
+        keep_tangential(m, y);
         if (*kind == NONE) st->h = h_next, k1 = k_next; /* an event changes the state: k1 then is not reused */
+        if (*kind == SWITCH) k1 = field(m, y), *kind = NONE; /* the field of the new mode */
         if (*kind == SEP) return JKR_OK;
     }
     return JKR_OK;
@@ -634,7 +945,10 @@ static int advance_contact(JKRModel *m, Clock *clock, int *event, unsigned long 
     const double k = m->sc.kappa, tt0 = st->tt, tt_end = tt0 + clock->left / m->sc.T;
     const double alpha_start = branch_approach(st->s, k), t0 = clock_now(clock);
     int kind = NONE, rc = JKR_OK;
-    st->f_ext = st->F_ext / m->sc.F0; /* held over the call */
+    st->f_ext = st->F_ext / m->sc.F0; /* held over the call, as the tangential inputs */
+    st->g_ext[0] = st->F_t / m->sc.F0;
+    st->g_ext[1] = st->torque1 / (m->p.R1 * m->sc.F0);
+    st->g_ext[2] = m->p.wall ? 0.0 : st->torque2 / (m->p.R2 * m->sc.F0);
     *event = 0;
     if (!isfinite(st->e_in)) {
         snprintf(msg, n, "the contact's energy at s = %g is beyond float64: it cannot be integrated",
@@ -690,6 +1004,14 @@ static int contact_time(double alpha, double alpha_dot, double a, double dt, dou
     return 1;
 }
 
+/* The tangential motion in flight over dt under the inputs held: exact. */
+static void fly_tangential(JKRModel *m, double dt) {
+    JKRState *st = &m->st;
+    st->u_t += st->F_t / m->sc.m * dt;
+    st->omega1 += st->torque1 / m->sc.I1 * dt;
+    if (!m->p.wall) st->omega2 += st->torque2 / m->sc.I2 * dt;
+}
+
 /* Free flight for what is left of the call, solved exactly over that duration. */
 static int advance_flight(JKRModel *m, Clock *clock, int *event, char *msg, size_t n) {
     JKRState *st = &m->st;
@@ -697,6 +1019,7 @@ static int advance_flight(JKRModel *m, Clock *clock, int *event, char *msg, size
     *event = 0;
     if (contact_time(st->alpha, st->alpha_dot, a, dt, &tau)) {
         if (count_contact(st, msg, n) != JKR_OK) return JKR_ERROR;
+        fly_tangential(m, tau);
         double alpha_dot = st->alpha_dot + a * tau;
         clock->left = fmax(0.0, dt - tau);
         st->alpha = 0.0, st->alpha_dot = alpha_dot;
@@ -706,6 +1029,7 @@ static int advance_flight(JKRModel *m, Clock *clock, int *event, char *msg, size
     }
     st->alpha += st->alpha_dot * dt + 0.5 * a * dt * dt;
     st->alpha_dot += a * dt;
+    fly_tangential(m, dt);
     clock->left = 0.0;
     return JKR_OK;
 }
@@ -758,4 +1082,19 @@ void jkr_outputs(const JKRModel *m, JKROutputs *out) {
     out->in_contact = st->in_contact;
     out->n_contacts = st->n_contacts;
     out->stuck = st->stuck;
+    out->v_t = st->u_t, out->omega1 = st->omega1, out->omega2 = st->omega2;
+    out->v_slip = slip_velocity(m);
+    out->Ft = 0.0;
+    if (st->in_contact && sc->V > 0.0) {
+        const Vec y = contact_state(m);
+        const Kernel q = kernel_at(m, st->s);
+        out->Ft = sc->F0 * channel_force(m, y, &q);
+    }
+    out->e_t = st->e_t;
+    out->W_t = st->W_t + st->W_t_open;
+    out->E_spring = st->E_spring;
+    out->E_kin_t = tangential_energy(m);
+    out->t_mode = st->in_contact && m->p.tangential != JKR_TANGENTIAL_NONE
+                      ? (st->t_mode == 0 ? 1 : 2) : 0;
+    out->n_transitions = st->n_transitions;
 }

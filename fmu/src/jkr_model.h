@@ -8,7 +8,14 @@
  * solved exactly. Events (contact at alpha = 0, separation at alpha_s or at the pull-off point,
  * communication points) are located by root finding on solver steps of variable length.
  * Normal damping in contact (LAMMPS's models, dynamics/damping.py) adds -eta_n alpha_dot to the
- * force; its work W_damping is integrated as a fourth state. */
+ * force; its work W_damping is integrated as a fourth state.
+ *
+ * Beside the normal motion, the tangential motion of an oblique impact (docs/oblique.md, the model
+ * of dynamics.simulate_oblique_impact): the tangential velocity of the centres and the spins of
+ * both bodies about e_z, moved by a tangential external force and torques (inputs) and, in contact,
+ * by the tangential channel (linear_history or mindlin: a spring on the history, a dashpot and a
+ * Coulomb slider of limit mu_s (Fn + 2 Fc)), whose stick <-> slip transitions are events found by
+ * root finding. Rolling and twisting resistance are not built here. */
 #ifndef JKR_MODEL_H
 #define JKR_MODEL_H
 
@@ -22,6 +29,8 @@ enum {
     JKR_DAMPING_NONE = 0, JKR_DAMPING_VELOCITY = 1, JKR_DAMPING_MASS_VELOCITY = 2,
     JKR_DAMPING_VISCOELASTIC = 3
 };
+/* the tangential channel, by the codes of dynamics.physics.contact (docs/oblique.md) */
+enum { JKR_TANGENTIAL_NONE = 0, JKR_TANGENTIAL_LINEAR_HISTORY = 1, JKR_TANGENTIAL_MINDLIN = 2 };
 enum { JKR_OK = 0, JKR_EVENT = 1, JKR_BUDGET = 2, JKR_ERROR = -1 };
 
 /* The work one call of jkr_advance may do, so that an importer's doStep never hangs: solver step
@@ -41,6 +50,12 @@ typedef struct {
     int equilibrium_start; /* start at rest in equilibrium contact under the initial F_ext */
     int damping;           /* JKR_DAMPING_*: normal damping in contact */
     double eta_n;          /* its coefficient: kg/s, 1/s or 1/(m s) by model; ignored for none */
+    int tangential;        /* JKR_TANGENTIAL_*: the tangential channel in contact */
+    double k_t;            /* its stiffness: N/m (linear_history), Pa (mindlin: k_t a; 0 = 8 G*) */
+    double mu_s;           /* its friction coefficient, > 0 with a channel */
+    double x_gamma_t;      /* its damping ratio: eta_t = x_gamma_t eta_n(a), >= 0 */
+    double v_t0;           /* initial tangential velocity of the centres, (u1 - u2).e_t [m/s] */
+    double omega1_0, omega2_0; /* initial spins about e_z [rad/s] (body 2's: 0 for a wall) */
 } JKRParameters;
 
 typedef struct {
@@ -50,6 +65,9 @@ typedef struct {
     double s_contact, s_sep;        /* s at alpha = 0 and at separation */
     double beta;                    /* dimensionless damping: c~ = beta s^(2p), p = 1 visco- */
                                     /* elastic, else 0 */
+    double k0;                      /* the channel's stiffness k~ = k0 (s^2 for mindlin), F0/alpha0 */
+    double mob1, mob2;              /* m* R_i^2 / I_i: the spins' share of the mobility (wall: 0) */
+    double I1, I2;                  /* moments of inertia [kg m^2] (a wall: 0, it does not spin) */
 } JKRScales;
 
 typedef struct {
@@ -72,6 +90,19 @@ typedef struct {
     double W_diss, e_n, v_contact;
     double W_damping;        /* [J] damping work of the contacts ended so far */
     unsigned long steps;
+    /* the tangential motion, in SI at all times: the centres' tangential velocity [m/s], the spins
+     * [rad/s]; in contact the channel's history xi [m], its work W_t_open = int -f v_slip dt and
+     * the work of the tangential inputs W_x [J] since the contact formed, the tangential energy
+     * then, e_in_t [J], and the energy error its steps admit, e_err_t [J] (all 0 out of contact) */
+    double u_t, omega1, omega2, xi, W_t_open, W_x, e_in_t, e_err_t;
+    double F_t, torque1, torque2; /* inputs: tangential force on body 1 (-F_t on body 2) [N] and */
+                                  /* torques about e_z [N m], held over a step */
+    double g_ext[3];         /* the same in units of F0 (torques over R_i F0), set as f_ext is */
+    int t_mode;              /* the channel in contact: 0 stick, -1 / +1 slip with f = -L / +L */
+    int n_transitions;       /* stick <-> slip transitions so far */
+    double W_t;              /* [J] the channel's work in the contacts ended so far */
+    double E_spring;         /* [J] spring energy 1/2 k xi^2 dropped with the histories at separation */
+    double e_t, v_slip_contact; /* -v_slip,out / v_slip,in of the last separation; v_slip at contact */
 } JKRState;
 
 /* The energy budget of a contact may be off by JKR_ENERGY_MARGIN times the energy error its
@@ -90,6 +121,13 @@ typedef struct {
 typedef struct {
     double alpha, alpha_dot, Fn, a, E_kin, W_diss, e_n, W_damping;
     int in_contact, n_contacts, stuck;
+    /* tangential: the centres' velocity, spins, the slip velocity of the contact point
+     * u_t + R1 omega1 + R2 omega2, the channel's force on body 1 along e_t, e_t, the channel's work
+     * so far (its spring's energy included), the spring energy dropped at separations, the
+     * tangential and rotational kinetic energy, and the mode (0 no contact or no channel, 1 stick,
+     * 2 slip) */
+    double v_t, omega1, omega2, v_slip, Ft, e_t, W_t, E_spring, E_kin_t;
+    int t_mode, n_transitions;
 } JKROutputs;
 
 /* Default parameters: the default scene of `dynamics` (two 10 um silica spheres) at 2 v_s. */
@@ -98,15 +136,16 @@ void jkr_default_parameters(JKRParameters *p);
 /* Check parameters; on failure return JKR_ERROR and write "name = value: reason" to msg. */
 int jkr_check_parameters(const JKRParameters *p, char *msg, size_t n);
 
-/* Check an input value (the external force); JKR_ERROR with a message if it is not finite. */
-int jkr_check_input(double F_ext, char *msg, size_t n);
+/* Check an input value (named `name`); JKR_ERROR with a message if it is not finite. */
+int jkr_check_input(const char *name, double value, char *msg, size_t n);
 
 /* Check a whole model (parameters, scales, state and outputs), e.g. one read from a serialised
  * FMU state: JKR_ERROR with "field = value: reason" if any field is out of range or not finite.
  * initialized: the scales must be those of the parameters (else they must be unset). */
 int jkr_check_state(const JKRModel *m, int initialized, char *msg, size_t n);
 
-/* Derive the scales and the initial state (at t = t0) from checked parameters and st.F_ext. */
+/* Derive the scales and the initial state (at t = t0) from checked parameters and the inputs in st
+ * (F_ext, F_t, torque1, torque2). */
 int jkr_initialize(JKRModel *m, double t0, char *msg, size_t n);
 
 /* Advance by the communication step h >= 0 from the FMU's time t (st.t, up to the importer's
