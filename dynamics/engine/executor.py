@@ -111,8 +111,23 @@ class Program(NamedTuple):
 
 
 def width(n: int, dense: bool) -> int:
-    """The program width for a batch of n impacts."""
+    """The head-on program width for a batch of n impacts."""
     return 1 if dense or n <= ONE_BY_ONE else WIDE
+
+
+#: The width of the vectorised oblique program. Its loops (segments, steps, event searches) run
+#: in a vmapped call as long as its slowest impact needs, and oblique impacts differ far more in
+#: their stick–slip segments than head-on ones in their steps: measured per impact, 8.3 ms at 16,
+#: 36 ms at 64 and 192 ms at 1000 (docs/performance.md).
+WIDE_OBLIQUE = 16
+
+
+def _width(kind: Kind, n: int) -> int:
+    """The width of the program of ``kind`` for a batch of n impacts: :func:`width` for the
+    head-on program; one for one oblique impact, else WIDE_OBLIQUE."""
+    if kind.model is None:
+        return width(n, kind.settings.samples > 0)
+    return 1 if n == 1 else WIDE_OBLIQUE
 
 
 class Kind(NamedTuple):
@@ -452,7 +467,7 @@ def run_kind(
     as its slowest member). With ``remote`` (:data:`Remote`) the chunks are computed by it instead,
     e.g. on the workers of a Dask cluster, each with its own copy of the program."""
     n = inputs.shape[0]
-    size = width(n, kind.settings.samples > 0)
+    size = _width(kind, n)
     distributed = remote is not None and n > 1
     compiled = None if distributed else obtain(kind, size, notify)
     if timing is not None and compiled is not None and compiled.source != "memory":

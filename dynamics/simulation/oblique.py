@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from ..engine import executor
 from ..numerics import oblique_model
@@ -130,8 +131,8 @@ def _rows(
 
 def simulate_oblique_impacts(
     pair: Pair,
-    v_impact: Sequence[float] | float,
-    angle: Sequence[float] | float = 0.0,
+    v_impact: npt.ArrayLike,
+    angle: npt.ArrayLike = 0.0,
     *,
     spin: tuple[float, float] = (0.0, 0.0),
     twist: tuple[float, float] = (0.0, 0.0),
@@ -146,6 +147,7 @@ def simulate_oblique_impacts(
     atol: float = DEFAULT_ATOL,
     max_steps: int = DEFAULT_MAX_STEPS,
     throw: bool = True,
+    timing: dict | None = None,
 ) -> list[ObliqueResult]:
     """Oblique impacts of ``pair`` at the speeds ``v_impact`` [m/s] and impact angles ``angle``
     [degrees, 0 ≤ angle < 90] (broadcast together), with the spins ``spin`` and ``twist`` [rad/s]
@@ -154,7 +156,9 @@ def simulate_oblique_impacts(
     turns with the motion, as in LAMMPS) or "fixed" (held at its direction at touching, the
     approximation of Maw, Barber & Fawcett 1976); a sphere on a wall is the same either way.
     Every input is checked before any work; with ``throw`` a failed impact raises
-    IntegrationError, else its result carries its status."""
+    IntegrationError, else its result carries its status. ``timing``, a dict, is given the
+    seconds to compile or load the programs (``compile``, and ``programs``: "compiled", "loaded"
+    or "memory" each) and to run them (``run``)."""
     if not isinstance(pair, Pair):
         raise check.InputError(f"pair = {pair!r} is not a Pair")
     v, theta = np.broadcast_arrays(
@@ -175,7 +179,9 @@ def simulate_oblique_impacts(
     )
     model = oblique_model.model(parts[0], damping.model, settings)
     outputs = executor.run_kind(
-        _rows(pair, approaches, damping, parts, turning), executor.Kind(settings, model)
+        _rows(pair, approaches, damping, parts, turning),
+        executor.Kind(settings, model),
+        timing=timing,
     )
     out = {name: values for (name, _), values in zip(oblique_model.OUTPUTS, outputs)}
     active = tuple(name for name, c in zip(CHANNELS, parts[0]) if c[0])
@@ -187,11 +193,17 @@ def simulate_oblique_impacts(
         for r, a in zip(results, approaches):
             if r.status != "ok":
                 status = Status[r.status]
-                raise IntegrationError(
-                    f"oblique impact at v = {a.v:g} m/s, angle {a.angle:g} deg failed: "
-                    + message(
+                times = [t for t, _, _ in r.transitions]
+                why = (
+                    "a stick–slip transition was located before an earlier one (a known defect of "
+                    "the event search: docs/oblique.md, Known defects)"
+                    if times != sorted(times)
+                    else message(
                         status, rtol=settings.rtol, atol=settings.atol, max_steps=settings.max_steps
                     )
+                )
+                raise IntegrationError(
+                    f"oblique impact at v = {a.v:g} m/s, angle {a.angle:g} deg failed: {why}"
                 )
     return results
 
@@ -227,6 +239,13 @@ def _result(
     limit = BUDGET_FACTOR * max(settings.rtol, settings.atol) * max(ke_in, Ws)
     if status is Status.ok and not abs(residual) <= limit:
         status = Status.energy_not_conserved
+    transitions = _transitions(out)
+    times = [t for t, _, _ in transitions]
+    if status is Status.ok and times != sorted(times):
+        # A transition located before an earlier one is a wrong event (docs/oblique.md, Known
+        # defects: ~1 % of fast impacts in the benchmark, e_t then off by up to 0.27): such an
+        # impact is an error, not a result.
+        status = Status.event_not_located
     j_n = pair.m_eff * (v_n + v_n_out)
     return ObliqueResult(
         e_n=float(out["e_n"]),
@@ -251,7 +270,7 @@ def _result(
         E_spring=float(spring.sum()),
         energy_residual=residual,
         stick=_stick_intervals(out, float(out["contact_time"]), active),
-        transitions=_transitions(out),
+        transitions=transitions,
         steps=int(out["steps"]),
         status=status.name,
     )
