@@ -32,8 +32,9 @@ def test_tiny_oblique_benchmark_writes_a_complete_table(tmp_path):
         head["first_call_seconds"]
     )
     assert math.isnan(reference["first_call_seconds"])  # no compiled call
-    # jax.jit's compile, as JAX reports it, is part of the oblique batch's first call
-    assert 0 < oblique["compile_seconds"] < oblique["first_call_seconds"]
+    # the engine's compile or load of the oblique programs is part of the batch's first call (zero
+    # where this process holds them already, as after other tests)
+    assert 0 <= oblique["compile_seconds"] < oblique["first_call_seconds"]
     assert reference["extrapolated_seconds"] == pytest.approx(
         16 * reference["us_per_impact"] * 1e-6
     )
