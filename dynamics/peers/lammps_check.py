@@ -321,16 +321,7 @@ def run_check(
     ``dt`` [s] (default: the exact contact time over 100), dt/2 and dt/4. Bad input is refused
     before LAMMPS starts."""
     coeff = parse(line)
-    radius, density = check.real("radius", radius, low=0.0), check.real("density", density, low=0.0)
-    pair = coeff.pair(radius, density)
-    if v_impact is None:
-        v = 3.0 * float(jkr.sticking_velocity(pair, "pull_off"))
-        if v == 0.0:
-            raise check.InputError(
-                "a Hertz pair (cohesion = 0) has no sticking velocity: give --speed"
-            )
-    else:
-        v = check.real("speed", v_impact, low=0.0)
+    pair, v = pair_and_speed(coeff, radius, density, v_impact)
     if dt is not None:
         dt = check.real("dt", dt, low=0.0)
     why = lammps_reference.available()
@@ -343,6 +334,21 @@ def run_check(
     dt = t_c / 100.0 if dt is None else dt
     rows = [_lammps_row(pair, v, dt / k, t_c, [coeff.lammps_line()]) for k in REFINEMENTS]
     return LammpsCheck(coeff, pair, v, exact, rows)
+
+
+def pair_and_speed(
+    coeff: JKRCoefficients, radius: float, density: float, v_impact: float | None
+) -> tuple[Pair, float]:
+    """Two equal spheres of the line's material (``radius`` [m], ``density`` [kg/m³], checked) and
+    the impact speed: ``v_impact`` checked, or by default 3 times the elastic pull_off v_s."""
+    radius, density = check.real("radius", radius, low=0.0), check.real("density", density, low=0.0)
+    pair = coeff.pair(radius, density)
+    if v_impact is not None:
+        return pair, check.real("speed", v_impact, low=0.0)
+    v = 3.0 * float(jkr.sticking_velocity(pair, "pull_off"))
+    if v == 0.0:
+        raise check.InputError("a Hertz pair (cohesion = 0) has no sticking velocity: give --speed")
+    return pair, v
 
 
 def _lammps_row(pair: Pair, v: float, dt: float, t_c: float, lines: list[str]) -> StepRow:

@@ -57,6 +57,7 @@ from ..physics.bodies import Pair, Sphere
 from ..physics.contact.friction import FrictionModel
 from ..physics.oblique_impact import SOLID_SPHERE, Approach, Friction
 from . import lammps_reference
+from .lammps_check import pair_and_speed
 from .lammps_coeff import parse
 
 #: The time steps run: t_c/N and these fractions of it.
@@ -214,14 +215,7 @@ def lammps_oblique(
     box = 4.0 * (R1 + R2) + 2.0 * float(np.linalg.norm(u)) * max_steps * dt
     box = min(box, 1e3 * (R1 + R2))
     lines = [
-        "clear",
-        "units si",
-        "atom_style sphere",
-        "atom_modify map array",
-        "boundary f f f",
-        "comm_modify vel yes",
-        f"region box block {-box!r} {box!r} {-box!r} {box!r} {-box!r} {box!r}",
-        "create_box 2 box",
+        *_box(box),
     ]
     for i, x in enumerate(pos, start=1):
         lines.append(f"create_atoms {i} single {float(x[0])!r} {float(x[1])!r} {float(x[2])!r}")
@@ -296,6 +290,22 @@ def _three(values) -> tuple[float, float, float]:
 
 
 SPIN_NAMES = ("spin1", "spin2", "twist1", "twist2")
+
+
+def _box(half_width: float) -> list[str]:
+    """A run's first commands: SI units, spheres, a closed box of ``half_width`` [m] with room for
+    the two atom types."""
+    b = half_width
+    return [
+        "clear",
+        "units si",
+        "atom_style sphere",
+        "atom_modify map array",
+        "boundary f f f",
+        "comm_modify vel yes",
+        f"region box block {-b!r} {b!r} {-b!r} {b!r} {-b!r} {b!r}",
+        "create_box 2 box",
+    ]
 
 
 def spin_error(pair: Pair, v: float, lammps: dict[str, float], ours: dict[str, float]) -> float:
@@ -477,7 +487,6 @@ def energy_gain(
     KE_out/KE_in over the onset phases, the smallest, ours, our status). A ratio above 1 is energy
     gained. Where ours did not finish (status not ok), its ratio is NaN and dt is from the
     closed-form Hertz/JKR contact time of the normal speed (ours does not give one)."""
-    from ..physics import jkr
     from ..simulation.oblique import simulate_oblique_impacts
 
     v = check.real("v_impact", v_impact, low=0.0)
@@ -598,7 +607,6 @@ def twisting_torque(pair: Pair, models: Models, overlap: float, twist_rate: floa
     overlapping by ``overlap`` [m], atom 1 spinning at ``twist_rate`` [rad/s] about the line of
     centres (x), with the pair_coeff of ``models``: (torque about x, the contact radius a).
     In stick the torque is −k_w·ϖ·dt − η_w·ϖ, so with no damping it reads LAMMPS's k_w."""
-    from ..physics import jkr
 
     b1, b2 = _spheres(pair)
     overlap = check.real("overlap", overlap, low=0.0)
@@ -606,14 +614,7 @@ def twisting_torque(pair: Pair, models: Models, overlap: float, twist_rate: floa
     R1, R2 = b1.radius, b2.radius
     box = 4.0 * (R1 + R2)
     cmds = [
-        "clear",
-        "units si",
-        "atom_style sphere",
-        "atom_modify map array",
-        "boundary f f f",
-        "comm_modify vel yes",
-        f"region box block {-box!r} {box!r} {-box!r} {box!r} {-box!r} {box!r}",
-        "create_box 2 box",
+        *_box(box),
         f"create_atoms 1 single {-R1 + 0.5 * overlap!r} 0 0",
         f"create_atoms 2 single {R2 - 0.5 * overlap!r} 0 0",
         "pair_style granular",
@@ -692,16 +693,7 @@ def run_line(
             "eta_n 0 (the head-on check, without --angle, takes damping)"
         )
     models = models_of(coeff.inactive)
-    radius, density = check.real("radius", radius, low=0.0), check.real("density", density, low=0.0)
-    pair = coeff.pair(radius, density)
-    if v_impact is None:
-        v = 3.0 * float(jkr.sticking_velocity(pair, "pull_off"))
-        if v == 0.0:
-            raise check.InputError(
-                "a Hertz pair (cohesion = 0) has no sticking velocity: give --speed"
-            )
-    else:
-        v = check.real("speed", v_impact, low=0.0)
+    pair, v = pair_and_speed(coeff, radius, density, v_impact)
     for angle in angles:
         Approach(v, angle, spin)  # (checks each angle and the spins before any work)
     checks = check_impacts(pair, v, angles, models, spin=spin)
